@@ -1,0 +1,37 @@
+"""smac_gym: terrain-aware wheel-speed control of six-wheel passive-suspension rovers.
+
+Importing the package registers the environments with Gymnasium::
+
+    import gymnasium as gym
+    import smac_gym  # noqa: F401
+
+    env = gym.make("smac_gym/RockerBogie-v0", terrain="hill", friction="high")
+"""
+
+from gymnasium.envs.registration import register
+
+from smac_gym.geometry import WHEEL_ORDER, RoverGeometry
+from smac_gym.ground import GROUND_PRESETS, Ground
+from smac_gym.terrain import PRESETS, Terrain
+
+__version__ = "0.1.0"
+
+#: Control steps before TimeLimit truncates an episode (50 s at the default 20 Hz).
+MAX_EPISODE_STEPS = 1000
+
+register(
+    id="smac_gym/RockerBogie-v0",
+    entry_point="smac_gym.env:RoverEnv",
+    max_episode_steps=MAX_EPISODE_STEPS,
+    kwargs={"rover": "rocker_bogie"},
+)
+
+__all__ = [
+    "GROUND_PRESETS",
+    "MAX_EPISODE_STEPS",
+    "PRESETS",
+    "WHEEL_ORDER",
+    "Ground",
+    "RoverGeometry",
+    "Terrain",
+]

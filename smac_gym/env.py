@@ -13,7 +13,7 @@ from smac_gym.assets import urdf_path
 from smac_gym.geometry import SIDES, WHEEL_ORDER, RoverGeometry
 from smac_gym.ground import Ground
 from smac_gym.reward import RewardWeights
-from smac_gym.sensors import NoiseModel, Sensors, quaternion_matrix, roll_pitch
+from smac_gym.sensors import NoiseModel, Sensors, roll_pitch
 from smac_gym.sim import RoverSim, RoverState
 from smac_gym.terrain import COURSE_X, PRESETS, Terrain
 
@@ -254,7 +254,8 @@ class RoverEnv(gym.Env):
             raise RuntimeError("call reset() before step()")
         self._command = self._check_action(action)
         before = self._state
-        torque, power, energy = self._simulate(self._command * self.max_wheel_speed)
+        self.sim.command_wheel_speeds(self._command * self.max_wheel_speed)
+        torque, power, energy = self.sim.run(self.substeps)
         self._state = after = self.sim.state()
         observation = self._get_obs(self.sensors.read(after, self.np_random))
         info = self._get_info(before, after, torque, power, energy)
@@ -276,24 +277,6 @@ class RoverEnv(gym.Env):
             raise ValueError(f"action contains NaN or infinite values: {command}")
         return np.clip(command, -1.0, 1.0)
 
-    def _simulate(self, omega: NDArray[np.float64]) -> tuple[NDArray, NDArray, float]:
-        """Run the substeps of one control period.
-
-        Returns the wheels' mean torque (N·m) and mean mechanical power (W) over
-        the period, and the motor energy Σ ∫|τ·ω| dt (J, no regeneration).
-        """
-        self.sim.command_wheel_speeds(omega)
-        torque_sum = np.zeros(len(WHEEL_ORDER))
-        power_sum = np.zeros(len(WHEEL_ORDER))
-        energy = 0.0
-        for _ in range(self.substeps):
-            speeds, torques = self.sim.step()
-            power = torques * speeds
-            torque_sum += torques
-            power_sum += power
-            energy += float(np.abs(power).sum()) * self.sim_dt
-        return torque_sum / self.substeps, power_sum / self.substeps, energy
-
     def _get_obs(self, readings: dict[str, NDArray]) -> NDArray[np.float32]:
         joints = readings.pop("suspension_angles")
         for name, angle in zip(self.geometry.suspension_joints, joints, strict=True):
@@ -304,17 +287,15 @@ class RoverEnv(gym.Env):
             observation[where] = readings[name]
         return observation
 
-    def _wheel_speeds(
-        self, before: RoverState, after: RoverState, rotation: NDArray
-    ) -> tuple[NDArray, NDArray]:
+    def _wheel_speeds(self, before: RoverState, after: RoverState) -> tuple[NDArray, NDArray]:
         """Mean rim speed ω·r and mean speed of each wheel centre along its path, m/s.
 
         The centre's path is its displacement in the vertical plane of the
         heading, signed by the heading (reversing counts negative).
         """
-        heading = rotation[:, 0].copy()
-        heading[2] = 0.0
-        heading /= max(float(np.linalg.norm(heading)), 1e-9)
+        forward = after.rotation[:, 0]
+        heading = np.array([forward[0], forward[1], 0.0]) / max(np.hypot(forward[0], forward[1]),
+                                                                 1e-9)
         displacement = after.wheel_centres - before.wheel_centres
         along = displacement @ heading
         centre_speed = np.sign(along) * np.hypot(along, displacement[:, 2]) / self.dt
@@ -325,9 +306,8 @@ class RoverEnv(gym.Env):
         self, before: RoverState, after: RoverState, torque: NDArray, power: NDArray,
         energy: float,
     ) -> dict[str, Any]:
-        rotation = quaternion_matrix(after.base_orientation)
-        roll, pitch = roll_pitch(rotation)
-        rim_speed, centre_speed = self._wheel_speeds(before, after, rotation)
+        roll, pitch = roll_pitch(after.rotation)
+        rim_speed, centre_speed = self._wheel_speeds(before, after)
         slip = rim_speed - centre_speed
         step_xy = after.base_position[:2] - before.base_position[:2]
         self._distance += float(np.linalg.norm(step_xy))

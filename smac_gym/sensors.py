@@ -26,6 +26,7 @@ the encoder count difference over the control period.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -50,25 +51,13 @@ class NoiseModel:
     encoder_resolution: float = 2 * np.pi / 4096
 
 
-def quaternion_matrix(q: NDArray[np.float64]) -> NDArray[np.float64]:
-    """3x3 rotation matrix of a unit quaternion (x, y, z, w), body to world."""
-    x, y, z, w = q
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ]
-    )
-
-
 def roll_pitch(rotation: NDArray[np.float64]) -> tuple[float, float]:
     """Roll and pitch (rad) of a body-to-world rotation R = Rz(yaw) Ry(pitch) Rx(roll).
 
     Pitch is positive nose down (rotation about +y, with y to the left).
     """
-    return float(np.arctan2(rotation[2, 1], rotation[2, 2])), float(
-        np.arcsin(np.clip(-rotation[2, 0], -1.0, 1.0))
+    return math.atan2(rotation[2, 1], rotation[2, 2]), math.asin(
+        min(1.0, max(-1.0, -rotation[2, 0]))
     )
 
 
@@ -94,20 +83,20 @@ class Sensors:
         self.n_joints = n_joints
         self.dt = dt
         self.scale = float(scale)
-        self.noise = noise or NoiseModel()
+        self.noise = n = noise or NoiseModel()
+        # One vector for the analog readings: roll, pitch | rate (3) | force (3) | joints.
+        sizes = (2, 3, 3, n_joints)
+        self._white_std = scale * np.repeat(
+            [n.attitude_std, n.gyro_std, n.accel_std, n.joint_angle_std], sizes)
+        self._bias_std = scale * np.repeat(
+            [n.attitude_bias_std, n.gyro_bias_std, n.accel_bias_std, n.joint_angle_bias_std], sizes)
+        self._bias = np.zeros(len(self._bias_std))
         self._previous_velocity = np.zeros(3)
         self._previous_counts = np.zeros(6)
-        self._bias: dict[str, NDArray[np.float64]] = {}
 
     def reset(self, state: RoverState, rng: np.random.Generator) -> dict[str, NDArray]:
         """Draw this episode's biases and return the first readings."""
-        n, s = self.noise, self.scale
-        self._bias = {
-            "attitude": rng.normal(0.0, s * n.attitude_bias_std, 2),
-            "gyro": rng.normal(0.0, s * n.gyro_bias_std, 3),
-            "accel": rng.normal(0.0, s * n.accel_bias_std, 3),
-            "joint": rng.normal(0.0, s * n.joint_angle_bias_std, self.n_joints),
-        }
+        self._bias = rng.normal(0.0, self._bias_std)
         self._previous_velocity = state.base_linear_velocity.copy()
         self._previous_counts = self._encoder(state.wheel_angles)
         return self.read(state, rng)
@@ -117,29 +106,28 @@ class Sensors:
 
     def read(self, state: RoverState, rng: np.random.Generator) -> dict[str, NDArray]:
         """Readings at the end of a control period, by name (SI units)."""
-        n, s = self.noise, self.scale
-        rotation = quaternion_matrix(state.base_orientation)
-        attitude = np.array(roll_pitch(rotation))
-        rate = rotation.T @ state.base_angular_velocity
+        rotation = state.rotation
         acceleration = (state.base_linear_velocity - self._previous_velocity) / self.dt
-        specific_force = rotation.T @ (acceleration + np.array([0.0, 0.0, GRAVITY]))
-        joints = state.suspension_angles.copy()
+        acceleration[2] += GRAVITY
+        analog = np.concatenate([
+            roll_pitch(rotation),
+            rotation.T @ state.base_angular_velocity,
+            rotation.T @ acceleration,  # specific force, body frame
+            state.suspension_angles,
+        ])
         counts = self._encoder(state.wheel_angles)
         speeds = (counts - self._previous_counts) / self.dt
-        self._previous_velocity = state.base_linear_velocity.copy()
+        self._previous_velocity = state.base_linear_velocity
         self._previous_counts = counts
-        if s > 0:
-            attitude += self._bias["attitude"] + rng.normal(0.0, s * n.attitude_std, 2)
-            rate += self._bias["gyro"] + rng.normal(0.0, s * n.gyro_std, 3)
-            specific_force += self._bias["accel"] + rng.normal(0.0, s * n.accel_std, 3)
-            joints += self._bias["joint"] + rng.normal(0.0, s * n.joint_angle_std, len(joints))
-            joints = _quantize(joints, n.joint_angle_resolution)
+        if self.scale > 0:
+            analog += self._bias + rng.normal(0.0, self._white_std)
+            analog[8:] = _quantize(analog[8:], self.noise.joint_angle_resolution)
         return {
-            "imu_roll": attitude[:1],
-            "imu_pitch": attitude[1:],
-            "imu_angular_velocity": rate,
-            "imu_linear_acceleration": specific_force,
-            "suspension_angles": joints,
+            "imu_roll": analog[0:1],
+            "imu_pitch": analog[1:2],
+            "imu_angular_velocity": analog[2:5],
+            "imu_linear_acceleration": analog[5:8],
+            "suspension_angles": analog[8:],
             "wheel_angle": counts,
             "wheel_speed": speeds,
         }

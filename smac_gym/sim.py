@@ -49,6 +49,8 @@ class RoverState:
     """(3,) m."""
     base_orientation: NDArray[np.float64]
     """(4,) quaternion x, y, z, w."""
+    rotation: NDArray[np.float64]
+    """(3, 3) body-to-world rotation matrix of the orientation."""
     base_linear_velocity: NDArray[np.float64]
     """(3,) m/s."""
     base_angular_velocity: NDArray[np.float64]
@@ -91,6 +93,15 @@ class RoverSim:
         self.client.setPhysicsEngineParameter(
             fixedTimeStep=sim_dt, numSolverIterations=SOLVER_ITERATIONS
         )
+        # bound once: BulletClient builds a new wrapper on every attribute access
+        c = self.client
+        self._step_simulation = c.stepSimulation
+        self._joint_states = c.getJointStates
+        self._base_pose = c.getBasePositionAndOrientation
+        self._base_velocity = c.getBaseVelocity
+        self._link_states = c.getLinkStates
+        self._contact_points = c.getContactPoints
+        self._rotation_matrix = c.getMatrixFromQuaternion
         self._terrain_shape = -1
         self.terrain_id = self._create_terrain(terrain)
         self.set_ground(ground)
@@ -209,30 +220,45 @@ class RoverSim:
             forces=[self.geometry.max_wheel_torque] * len(self._wheels),
         )
 
-    def step(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """One physics step.  Returns the wheel speeds (rad/s) and motor torques (N·m)."""
-        self.client.stepSimulation()
-        states = self.client.getJointStates(self.rover_id, self._wheels)
-        speeds = np.array([s[1] for s in states])
-        torques = np.array([s[3] for s in states])
-        return speeds, torques
+    def run(self, steps: int) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
+        """Advance ``steps`` physics steps, integrating the wheel motors' output.
+
+        Returns, per wheel, the mean motor torque (N·m) and mean mechanical power
+        τ·ω (W) over the steps, and the motor energy Σ ∫|τ·ω| dt (J, no
+        regeneration), all sampled after every physics step.
+        """
+        step_simulation, joint_states = self._step_simulation, self._joint_states
+        rover, wheels = self.rover_id, self._wheels
+        torque = [0.0] * len(wheels)
+        power = [0.0] * len(wheels)
+        work = 0.0
+        for _ in range(steps):
+            step_simulation()
+            # joint state: (angle, speed, reaction forces, applied motor torque)
+            for k, (_, speed, _, tau) in enumerate(joint_states(rover, wheels)):
+                torque[k] += tau
+                power[k] += tau * speed
+                work += abs(tau * speed)
+        return np.array(torque) / steps, np.array(power) / steps, work * self.sim_dt
 
     def state(self) -> RoverState:
         """Read the ground truth now."""
-        c, rover = self.client, self.rover_id
-        position, orientation = c.getBasePositionAndOrientation(rover)
-        linear, angular = c.getBaseVelocity(rover)
-        suspension = c.getJointStates(rover, self._suspension)
-        wheels = c.getJointStates(rover, self._wheels)
-        centres = c.getLinkStates(rover, self._wheel_links, computeForwardKinematics=True)
+        rover = self.rover_id
+        position, orientation = self._base_pose(rover)
+        linear, angular = self._base_velocity(rover)
+        suspension = self._joint_states(rover, self._suspension)
+        wheels = self._joint_states(rover, self._wheels)
+        # forward kinematics recomputed: the cached link poses lag one physics step
+        centres = self._link_states(rover, self._wheel_links, computeForwardKinematics=True)
         forces = np.zeros(len(WHEEL_ORDER))
-        for contact in c.getContactPoints(bodyA=rover, bodyB=self.terrain_id):
+        for contact in self._contact_points(rover, self.terrain_id):
             wheel = self._wheel_of_link.get(contact[3])
             if wheel is not None:
                 forces[wheel] += contact[9]
         return RoverState(
             base_position=np.array(position),
             base_orientation=np.array(orientation),
+            rotation=np.array(self._rotation_matrix(orientation)).reshape(3, 3),
             base_linear_velocity=np.array(linear),
             base_angular_velocity=np.array(angular),
             suspension_angles=np.array([s[0] for s in suspension]),

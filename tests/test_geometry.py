@@ -3,7 +3,7 @@ import pytest
 
 from smac_gym.assets import urdf_path
 from smac_gym.geometry import WHEEL_ORDER, RoverGeometry
-from smac_gym.sensors import quaternion_matrix, roll_pitch
+from smac_gym.sensors import roll_pitch
 
 
 @pytest.fixture(scope="module")
@@ -46,9 +46,9 @@ def test_offsets_match_the_simulator(make_env, uniform):
     worst = 0.0
     for _ in range(150):
         obs, *_, info = env.step(policy.predict(obs)[0])
-        angles = dict(zip(rover.geometry.suspension_joints, rover.sim.state().suspension_angles,
-                          strict=True))
-        rotation = quaternion_matrix(info["base_orientation"])
+        truth = rover.sim.state()
+        angles = dict(zip(rover.geometry.suspension_joints, truth.suspension_angles, strict=True))
+        rotation = truth.rotation
         for k, wheel in enumerate(WHEEL_ORDER):
             predicted = info["base_position"] + rotation @ rover.geometry.wheel_position(wheel,
                                                                                           angles)

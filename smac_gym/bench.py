@@ -1,0 +1,184 @@
+"""Speed benchmark: ``python -m smac_gym.bench [--json] [--collision]``.
+
+Measures, in one run on one machine (timings are meant to be compared as
+ratios, machines are noisy):
+
+* ``physics_steps_per_s``: bare ``stepSimulation`` calls in the environment's
+  own world, the wheels turning at the uniform speed over the ``step`` course;
+* ``env_steps_per_s``: ``env.step`` with `UniformSpeedPolicy` on the same
+  traverse; ``env_step_over_physics`` is one env step's time divided by
+  ``substeps`` bare physics steps (target ≤ 1.10);
+* ``real_time_factor``: simulated seconds per wall-clock second (target ≥ 15);
+* ``reset_ms``: median ``reset()`` on an unchanged course (target ≤ 5 ms);
+* ``reset_new_terrain_ms``: median ``reset()`` that swaps the course.
+
+The env step and the bare physics steps alternate, block by block, and the
+medians are reported.
+``--collision`` adds the measurement behind the terrain's collision
+representation: a heightfield at several resolutions against convex pieces.
+With ``--json`` the last line printed is one JSON object.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import time
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pybullet
+
+import smac_gym  # noqa: F401  (registers the environments)
+from smac_gym.assets import urdf_path
+from smac_gym.geometry import RoverGeometry
+from smac_gym.ground import Ground
+from smac_gym.policies import UniformSpeedPolicy
+from smac_gym.sim import TRACK_COLUMN_SPACING, TRACK_COLUMNS, RoverSim
+from smac_gym.terrain import COURSE_X, RESOLUTION, Terrain
+
+
+def _time_steps(env: gym.Env, blocks: int) -> tuple[float, float]:
+    """Median wall time of one env step and of one bare physics step, s.
+
+    Blocks alternate, in the same world and state: one ``env.step`` of the
+    uniform-speed policy, then ``substeps`` bare ``stepSimulation`` calls with
+    the same wheel command.  Alternating at this grain cancels the drift of a
+    shared machine's speed out of the ratio.
+    """
+    rover = env.unwrapped
+    policy = UniformSpeedPolicy(env)
+    step_simulation = rover.sim.client.stepSimulation
+    observation, _ = env.reset(seed=0)
+    env_times, physics_times = [], []
+    episode = 0
+    for _ in range(blocks):
+        start = time.perf_counter()
+        observation, _, terminated, truncated, _ = env.step(policy.predict(observation)[0])
+        middle = time.perf_counter()
+        for _ in range(rover.substeps):
+            step_simulation()
+        end = time.perf_counter()
+        env_times.append(middle - start)
+        physics_times.append((end - middle) / rover.substeps)
+        if terminated or truncated:
+            episode += 1
+            observation, _ = env.reset(seed=episode)
+    return statistics.median(env_times), statistics.median(physics_times)
+
+
+def _time_resets(env: gym.Env, repeats: int, new_terrain: bool) -> float:
+    """Median reset time, ms; ``new_terrain`` alternates two courses."""
+    courses = ["hill", "step"]
+    times = []
+    for k in range(repeats):
+        options = {"terrain": courses[k % 2]} if new_terrain else None
+        start = time.perf_counter()
+        env.reset(seed=k, options=options)
+        times.append(time.perf_counter() - start)
+    env.reset(options={"terrain": "step"})
+    return 1e3 * statistics.median(times)
+
+
+def run(blocks: int = 2000, resets: int = 200) -> dict[str, Any]:
+    """Measure the environment on the ``step`` course; returns the figures."""
+    env = gym.make("smac_gym/RockerBogie-v0", terrain="step")
+    rover = env.unwrapped
+    _time_steps(env, blocks=100)  # warm up
+    env_step, physics_step = _time_steps(env, blocks)
+    result = {
+        "physics_steps_per_s": round(1.0 / physics_step, 1),
+        "env_steps_per_s": round(1.0 / env_step, 1),
+        "substeps": rover.substeps,
+        "env_step_over_physics": round(env_step / (rover.substeps * physics_step), 3),
+        "real_time_factor": round(rover.dt / env_step, 2),
+        "reset_ms": round(_time_resets(env, resets, new_terrain=False), 3),
+        "reset_new_terrain_ms": round(_time_resets(env, resets // 4, new_terrain=True), 3),
+        "machine": f"{platform.machine()}, {os.cpu_count()} cores, "
+                   f"python {platform.python_version()}",
+    }
+    env.close()
+    return result
+
+
+# --------------------------------------------------- collision representation
+def _replace_ground(sim: RoverSim, kind: str, resolution: float) -> None:
+    """Swap the simulator's course for an 8 cm step at x = 1 m built as ``kind``."""
+    client = sim.client
+    client.removeBody(sim.terrain_id)
+    x = np.arange(COURSE_X[0], COURSE_X[1] + resolution / 2, resolution)
+    if kind == "heightfield":
+        data = np.repeat(np.where(x >= 1.0, 0.08, 0.0)[:, None], TRACK_COLUMNS, axis=1)
+        shape = client.createCollisionShape(
+            pybullet.GEOM_HEIGHTFIELD, meshScale=[resolution, TRACK_COLUMN_SPACING, 1.0],
+            heightfieldData=data.T.ravel().tolist(), numHeightfieldRows=len(x),
+            numHeightfieldColumns=TRACK_COLUMNS)
+        bodies = [client.createMultiBody(0, shape, basePosition=[x.mean(), 0.0, 0.04])]
+    else:  # convex pieces: a plane, and a box whose face is the step
+        plane = client.createCollisionShape(pybullet.GEOM_PLANE)
+        box = client.createCollisionShape(pybullet.GEOM_BOX, halfExtents=[3.0, 1.0, 0.04])
+        bodies = [client.createMultiBody(0, plane),
+                  client.createMultiBody(0, box, basePosition=[4.0, 0.0, 0.04])]
+    for body in bodies:
+        client.changeDynamics(body, -1, lateralFriction=0.9)
+
+
+def compare_collision(seconds: float = 12.0) -> list[dict[str, Any]]:
+    """Physics speed and step sharpness of heightfield resolutions vs convex pieces.
+
+    The rover, wheels at the uniform speed, drives for ``seconds`` over an 8 cm
+    step.  Reported: bare physics steps per second, the horizontal run of the
+    step face (one grid cell for a heightfield, 0 for a box) and whether the
+    rover got over the step.
+    """
+    geometry = RoverGeometry.from_urdf(urdf_path("rocker_bogie"))
+    rows = []
+    for kind, resolution in [("heightfield", 0.005), ("heightfield", 0.01),
+                             ("heightfield", 0.02), ("convex pieces", 0.0)]:
+        sim = RoverSim(geometry, Terrain.preset("flat"), Ground.make("high"), 1 / 240)
+        _replace_ground(sim, kind, resolution or RESOLUTION)
+        sim.command_wheel_speeds(np.full(6, 0.15 / geometry.wheel_radius))
+        steps = int(seconds * 240)
+        start = time.perf_counter()
+        for _ in range(steps):
+            sim.client.stepSimulation()
+        rate = steps / (time.perf_counter() - start)
+        rows.append({"representation": kind, "resolution_m": resolution,
+                     "physics_steps_per_s": round(rate), "step_face_run_m": resolution,
+                     "climbed": bool(sim.state().base_position[2] > 0.30)})
+        sim.close()
+    return rows
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--json", action="store_true", help="print one JSON object last")
+    parser.add_argument("--blocks", type=int, default=2000,
+                        help="alternating env-step / physics timing blocks")
+    parser.add_argument("--collision", action="store_true",
+                        help="also compare heightfield resolutions with convex pieces")
+    args = parser.parse_args(argv)
+    result = run(blocks=args.blocks)
+    if args.collision:
+        result["collision"] = compare_collision()
+    if args.json:
+        print(json.dumps(result))
+        return
+    targets = {"env_step_over_physics": "≤ 1.10", "real_time_factor": "≥ 15",
+               "reset_ms": "≤ 5"}
+    print(f"{'figure':<26}{'value':>14}  target")
+    for key, value in result.items():
+        if key != "collision":
+            print(f"{key:<26}{value!s:>14}  {targets.get(key, '')}")
+    for row in result.get("collision", []):
+        print(f"  {row['representation']:<14} {row['resolution_m']:.3f} m: "
+              f"{row['physics_steps_per_s']:>6} steps/s, step face run {row['step_face_run_m']} m,"
+              f" climbed {row['climbed']}")
+
+
+if __name__ == "__main__":
+    main()

@@ -299,7 +299,8 @@ class RoverEnv(gym.Env):
         displacement = after.wheel_centres - before.wheel_centres
         along = displacement @ heading
         centre_speed = np.sign(along) * np.hypot(along, displacement[:, 2]) / self.dt
-        rim_speed = (after.wheel_angles - before.wheel_angles) * self.geometry.wheel_radius / self.dt
+        rolled = after.wheel_angles - before.wheel_angles
+        rim_speed = rolled * self.geometry.wheel_radius / self.dt
         return rim_speed, centre_speed
 
     def _get_info(
@@ -329,8 +330,10 @@ class RoverEnv(gym.Env):
             "distance_travelled": self._distance,
             "is_success": bool(x >= self.terrain.goal_x),
             "tipped_over": bool(max(abs(roll), abs(pitch)) > TIP_OVER_ANGLE),
-            "off_course": bool(abs(y) > OFF_TRACK_Y
-                               or not COURSE_X[0] + OFF_TRACK_END < x < COURSE_X[1] - OFF_TRACK_END),
+            "off_course": bool(
+                abs(y) > OFF_TRACK_Y
+                or not COURSE_X[0] + OFF_TRACK_END < x < COURSE_X[1] - OFF_TRACK_END
+            ),
         }
 
     # ----------------------------------------------------------------- render

@@ -151,7 +151,8 @@ class RoverGeometry:
         robot = ET.parse(path).getroot()
         joints = {j.name: j for j in (_parse_joint(e) for e in robot.findall("joint"))}
         children = {j.child for j in joints.values()}
-        roots = [link.get("name") for link in robot.findall("link") if link.get("name") not in children]
+        links = [link.get("name") for link in robot.findall("link")]
+        roots = [name for name in links if name not in children]
         if len(roots) != 1:
             raise ValueError(f"{path}: expected one root link, found {roots}")
         for wheel in WHEEL_ORDER:

@@ -271,10 +271,14 @@ class RoverSim:
     def render_side_view(
         self, target: NDArray[np.float64], width: int = 480, height: int = 320
     ) -> NDArray[np.uint8]:
-        """An RGB image (height, width, 3) of the rover seen from its left, headless."""
+        """An RGB image (height, width, 3) of the rover seen from its right side, headless.
+
+        The camera looks along +y from 1.6 m away, slightly from above, so +x
+        (the driving direction) runs to the right of the image.
+        """
         c = self.client
-        eye = [target[0] + 0.3, target[1] + 1.6, target[2] + 0.35]
-        view = c.computeViewMatrix(eye, [target[0] + 0.3, target[1], target[2] - 0.05], [0, 0, 1])
+        eye = [target[0] + 0.2, target[1] - 1.6, target[2] + 0.25]
+        view = c.computeViewMatrix(eye, [target[0] + 0.2, target[1], target[2] - 0.1], [0, 0, 1])
         projection = c.computeProjectionMatrixFOV(40.0, width / height, 0.05, 10.0)
         _, _, rgba, _, _ = c.getCameraImage(
             width, height, view, projection, renderer=pybullet.ER_TINY_RENDERER,

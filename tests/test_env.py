@@ -90,9 +90,10 @@ def test_noise_is_seeded_and_quantized(make_env):
 
 def test_reward_is_the_sum_of_its_terms(make_env, uniform):
     env = make_env(terrain="step")
-    for _, reward, terminated, _, info in rollout(env, uniform(env), seed=0):
+    steps = rollout(env, uniform(env), seed=0)
+    for _, reward, _, _, info in steps:
         assert reward == pytest.approx(sum(info["reward_terms"].values()), abs=1e-12)
-    assert terminated and info["is_success"] and info["reward_terms"]["success"] > 0
+    assert steps[-1][2] and info["is_success"] and info["reward_terms"]["success"] > 0
 
 
 def test_standing_still_scores_below_driving(make_env, uniform):

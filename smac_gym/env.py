@@ -164,9 +164,10 @@ class RoverEnv(gym.Env):
         )
         self._terrain_spec = self._check_terrain(terrain)
         ground = Ground.make(friction)
-        first = self._terrain_spec if isinstance(self._terrain_spec, Terrain) else (
-            Terrain.preset("flat") if self._terrain_spec == "random" else
-            Terrain.preset(self._terrain_spec))
+        spec = self._terrain_spec
+        # a random course is drawn at reset, from the seeded np_random
+        first = spec if isinstance(spec, Terrain) else Terrain.preset(
+            "flat" if spec == "random" else spec)
         self.sim = RoverSim(self.geometry, first, ground, self.sim_dt, gui=render_mode == "human")
         self.sensors = Sensors(len(self.geometry.suspension_joints), self.dt, sensor_noise,
                                noise_model)

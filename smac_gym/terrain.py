@@ -55,7 +55,7 @@ def course_grid() -> NDArray[np.float64]:
     return COURSE_X[0] + RESOLUTION * np.arange(n)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Terrain:
     """A course: ground heights under the left and right wheels on `course_grid`.
 

@@ -1,4 +1,5 @@
 import os
+import site
 import subprocess
 import sys
 import textwrap
@@ -36,14 +37,18 @@ def test_missing_model_lists_the_search_path(tmp_path):
         urdf_path("no_such_rover", search=[tmp_path])
 
 
-@pytest.mark.slow
 def test_non_editable_install_finds_the_models(tmp_path):
     """pip install . (not -e) into a fresh venv, then resolve the URDF from outside the repo."""
     venv = tmp_path / "venv"
-    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)], check=True)
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
     python = venv / "bin" / "python"
-    subprocess.run([str(python), "-m", "pip", "install", "-q", "--no-deps", "--no-build-isolation",
-                    str(REPO)], check=True)
+    # the dependencies come from this interpreter's site-packages (a plain path entry, so an
+    # editable install of smac_gym there stays inactive); smac_gym itself is installed as a copy
+    purelib = "import sysconfig; print(sysconfig.get_path('purelib'))"
+    site_dir = subprocess.run([str(python), "-c", purelib], check=True, capture_output=True,
+                              text=True).stdout.strip()
+    Path(site_dir, "deps.pth").write_text("\n".join(site.getsitepackages()) + "\n")
+    subprocess.run([str(python), "-m", "pip", "install", "-q", "--no-deps", str(REPO)], check=True)
     script = textwrap.dedent("""
         import smac_gym.assets as a
         path = a.urdf_path("rocker_bogie")
@@ -54,4 +59,4 @@ def test_non_editable_install_finds_the_models(tmp_path):
     env = {k: v for k, v in os.environ.items() if k not in (ENV_VAR, "PYTHONPATH")}
     out = subprocess.run([str(python), "-c", script], cwd=tmp_path, env=env, check=True,
                          capture_output=True, text=True)
-    assert out.stdout.strip().endswith("rocker_bogie.urdf")
+    assert out.stdout.strip() == str(venv / "share" / "smac_gym" / "urdf" / "rocker_bogie.urdf")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import gymnasium as gym
@@ -174,7 +175,9 @@ class RoverEnv(gym.Env):
 
         sizes = {"imu_roll": 1, "imu_pitch": 1, "imu_angular_velocity": 3,
                  "imu_linear_acceleration": 3}
-        sizes.update({suspension_observation_name(j): 1 for j in self.geometry.suspension_joints})
+        self._suspension_names = [suspension_observation_name(j)
+                                  for j in self.geometry.suspension_joints]
+        sizes.update({name: 1 for name in self._suspension_names})
         sizes.update({"wheel_angle": 6, "wheel_speed": 6, "previous_command": 6})
         self.obs_slices: dict[str, slice] = {}
         start = 0
@@ -274,14 +277,13 @@ class RoverEnv(gym.Env):
         if command.shape != self.action_space.shape:
             raise ValueError(f"action must have shape {self.action_space.shape} (one command per "
                              f"wheel, {', '.join(WHEEL_ORDER)}), got {command.shape}")
-        if not np.all(np.isfinite(command)):
+        # a finite sum is the cheap test; only a non-finite sum needs the elementwise one
+        if not math.isfinite(command.sum()) and not np.isfinite(command).all():
             raise ValueError(f"action contains NaN or infinite values: {command}")
-        return np.clip(command, -1.0, 1.0)
+        return np.minimum(np.maximum(command, -1.0), 1.0)
 
     def _get_obs(self, readings: dict[str, NDArray]) -> NDArray[np.float32]:
-        joints = readings.pop("suspension_angles")
-        for name, angle in zip(self.geometry.suspension_joints, joints, strict=True):
-            readings[suspension_observation_name(name)] = angle[None]
+        readings.update(zip(self._suspension_names, readings.pop("suspension_angles"), strict=True))
         readings["previous_command"] = self._command
         observation = np.empty(self.observation_space.shape, dtype=np.float32)
         for name, where in self.obs_slices.items():

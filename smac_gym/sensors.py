@@ -62,7 +62,7 @@ def roll_pitch(rotation: NDArray[np.float64]) -> tuple[float, float]:
 
 
 def _quantize(value: NDArray[np.float64], resolution: float) -> NDArray[np.float64]:
-    return np.round(value / resolution) * resolution
+    return np.rint(value / resolution) * resolution
 
 
 class Sensors:
@@ -96,7 +96,7 @@ class Sensors:
 
     def reset(self, state: RoverState, rng: np.random.Generator) -> dict[str, NDArray]:
         """Draw this episode's biases and return the first readings."""
-        self._bias = rng.normal(0.0, self._bias_std)
+        self._bias = rng.standard_normal(len(self._bias_std)) * self._bias_std
         self._previous_velocity = state.base_linear_velocity.copy()
         self._previous_counts = self._encoder(state.wheel_angles)
         return self.read(state, rng)
@@ -120,7 +120,7 @@ class Sensors:
         self._previous_velocity = state.base_linear_velocity
         self._previous_counts = counts
         if self.scale > 0:
-            analog += self._bias + rng.normal(0.0, self._white_std)
+            analog += self._bias + rng.standard_normal(len(analog)) * self._white_std
             analog[8:] = _quantize(analog[8:], self.noise.joint_angle_resolution)
         return {
             "imu_roll": analog[0:1],

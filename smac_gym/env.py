@@ -189,8 +189,8 @@ class RoverEnv(gym.Env):
 
         self._state: RoverState | None = None
         self._command = np.zeros(len(WHEEL_ORDER))
-        self._start_position = np.zeros(3)
         self._distance = 0.0
+        self.start_pose: dict[str, NDArray[np.float64]] = {}
 
     @property
     def terrain(self) -> Terrain:
@@ -216,12 +216,13 @@ class RoverEnv(gym.Env):
         self.sim.reset(x_offset=self.np_random.uniform(-START_X_SPREAD, START_X_SPREAD))
         self._state = self.sim.state()
         self._command = np.zeros(len(WHEEL_ORDER))
-        self._start_position = self._state.base_position.copy()
         self._distance = 0.0
         readings = self.sensors.reset(self._state, self.np_random)
+        #: The body's pose at the start of the episode (a new dict every reset).
+        self.start_pose = {"position": self._state.base_position.copy(),
+                           "orientation": self._state.base_orientation.copy()}
         info = {
-            "start_pose": {"position": self._state.base_position.copy(),
-                           "orientation": self._state.base_orientation.copy()},
+            "start_pose": {key: value.copy() for key, value in self.start_pose.items()},
             "base_position": self._state.base_position.copy(),
             "wheel_centres": self._state.wheel_centres.copy(),
             "terrain": self.terrain.name,
@@ -293,6 +294,10 @@ class RoverEnv(gym.Env):
     def _wheel_speeds(self, before: RoverState, after: RoverState) -> tuple[NDArray, NDArray]:
         """Mean rim speed ω·r and mean speed of each wheel centre along its path, m/s.
 
+        ω is the wheel's rotation rate relative to the ground: its joint speed plus
+        the pitch rate of the bogie or rocker it turns on (pure rolling on a
+        single contact moves the centre at exactly ω·r).
+
         The centre's path is its displacement in the vertical plane of the
         heading, signed by the heading (reversing counts negative).
         """
@@ -302,7 +307,9 @@ class RoverEnv(gym.Env):
         displacement = after.wheel_centres - before.wheel_centres
         along = displacement @ heading
         centre_speed = np.sign(along) * np.hypot(along, displacement[:, 2]) / self.dt
-        rolled = after.wheel_angles - before.wheel_angles
+        # rotation relative to the ground: the motor's turn plus the turn of its carrier link
+        rolled = (after.wheel_angles - before.wheel_angles
+                  + after.carrier_pitch - before.carrier_pitch)
         rim_speed = rolled * self.geometry.wheel_radius / self.dt
         return rim_speed, centre_speed
 

@@ -14,7 +14,11 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-from smac_gym.geometry import WHEEL_ORDER
+from smac_gym.controller import WheelSpeedController
+from smac_gym.geometry import SIDES, WHEEL_ORDER
+from smac_gym.kinematics import PlanarKinematics
+from smac_gym.profiler import TerrainProfile
+from smac_gym.smac import SMACEstimator, SMACParams
 
 
 class UniformSpeedPolicy:
@@ -47,3 +51,132 @@ class UniformSpeedPolicy:
         if observation.ndim == 2:
             return np.tile(self.action, (observation.shape[0], 1)), state
         return self.action.copy(), state
+
+
+class _SpeedControllerPolicy:
+    """Shared part of SMAC and the oracle: the per-side controller turned into an action."""
+
+    def __init__(self, env: gym.Env, speed: float | None) -> None:
+        self.env = env
+        self.rover = rover = env.unwrapped
+        self.speed = rover.target_speed if speed is None else speed  # type: ignore[attr-defined]
+        self.kinematics = PlanarKinematics(rover.geometry)  # type: ignore[attr-defined]
+        self.controller = WheelSpeedController(
+            self.kinematics.links, rover.geometry.wheel_radius,  # type: ignore[attr-defined]
+            rover.max_wheel_speed)  # type: ignore[attr-defined]
+        self._episode: object = None
+        self.last_command = np.zeros(len(WHEEL_ORDER))
+
+    def _action(self, profiles: dict[str, TerrainProfile], fronts: dict[str, float]) -> NDArray:
+        omega = np.zeros(len(WHEEL_ORDER))
+        for k, side in enumerate(SIDES):
+            omega[3 * k : 3 * k + 3] = self.controller.wheel_speeds(
+                profiles[side], fronts[side], side, self.speed, self.rover.dt)
+        self.last_command = omega
+        return (omega / self.rover.max_wheel_speed).astype(np.float32)
+
+    def _new_episode(self, episode_start: NDArray[np.bool_] | bool | None) -> bool:
+        """Whether this call starts an episode: as told, or when the env was reset since."""
+        started = bool(np.any(episode_start)) if episode_start is not None else False
+        return started or self._episode is not self.rover.start_pose
+
+    @staticmethod
+    def _single(observation: NDArray) -> NDArray:
+        observation = np.asarray(observation)
+        if observation.ndim != 1:
+            raise ValueError("this policy drives one environment: pass a 1-D observation")
+        return observation
+
+
+class SMACPolicy(_SpeedControllerPolicy):
+    """SMAC: profile the terrain and localize from proprioception, then set each wheel's speed.
+
+    It reads only the observation, plus the start pose of each episode (which
+    anchors its map in world coordinates).  Keyword arguments are the
+    `SMACParams` fields (grid step, window, σ's, slip probability).
+
+    Args:
+        env: the environment (or a wrapper of it).
+        speed: desired front-wheel speed along the path, m/s (default: the
+            environment's target speed).
+    """
+
+    def __init__(self, env: gym.Env, speed: float | None = None, **params: float) -> None:
+        super().__init__(env, speed)
+        self.params = SMACParams(**params)
+        self.estimator = SMACEstimator(
+            self.kinematics, self.rover.geometry.wheel_radius,  # type: ignore[attr-defined]
+            self.rover.obs_slices, self.rover._suspension_names,  # type: ignore[attr-defined]
+            self.params)
+
+    def reset(self, observation: NDArray) -> None:
+        """Start a new episode from its first observation."""
+        self._episode = self.rover.start_pose  # type: ignore[attr-defined]
+        x, _, z = self.rover.start_pose["position"]  # type: ignore[attr-defined]
+        self.estimator.reset(self._single(observation), float(x), float(z))
+
+    def predict(
+        self,
+        observation: NDArray[np.float32],
+        state: Any = None,
+        episode_start: NDArray[np.bool_] | None = None,
+        deterministic: bool = False,
+    ) -> tuple[NDArray[np.float32], Any]:
+        """Update the estimate with ``observation`` and return the wheel-speed action."""
+        if self._new_episode(episode_start):
+            self.reset(observation)
+        else:
+            self.estimator.update(self._single(observation))
+        fronts = {side: self.estimator.front_position(side) for side in SIDES}
+        return self._action(self.estimator.profiles, fronts), state
+
+    def estimated_profile(self, side: str) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The profiled wheel-centre path of ``side`` in world coordinates: (x, z), m."""
+        profile = self.estimator.profiles[side]
+        return profile.x, profile.z
+
+    def position_estimate(self, side: str) -> float:
+        """The middle wheel's estimated x on ``side``, m."""
+        return self.estimator.position(side)
+
+    def belief(self, side: str) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The localization belief of ``side``: (grid x in m, probabilities)."""
+        localizer = self.estimator.localizers[side]
+        return localizer.grid, localizer.belief.copy()
+
+
+class OracleSpeedPolicy(_SpeedControllerPolicy):
+    """The SMAC controller fed the truth: the terrain's true wheel-centre paths and the
+    true front wheel positions from the simulator.  The upper bound of what terrain
+    knowledge can buy with this controller.
+
+    Args:
+        env: the environment (or a wrapper of it).
+        speed: desired front-wheel speed along the path, m/s.
+    """
+
+    def __init__(self, env: gym.Env, speed: float | None = None) -> None:
+        super().__init__(env, speed)
+        self._terrain: object = None
+        self.paths: dict[str, TerrainProfile] = {}
+        self._front = [WHEEL_ORDER.index(f"front_{side}") for side in SIDES]
+
+    def predict(
+        self,
+        observation: NDArray[np.float32],
+        state: Any = None,
+        episode_start: NDArray[np.bool_] | None = None,
+        deterministic: bool = False,
+    ) -> tuple[NDArray[np.float32], Any]:
+        """The controller's action from the true paths and wheel positions."""
+        terrain = self.rover.terrain  # type: ignore[attr-defined]
+        if terrain is not self._terrain:
+            radius = self.rover.geometry.wheel_radius  # type: ignore[attr-defined]
+            self.paths = {side: TerrainProfile.from_samples(*terrain.wheel_centre_path(radius,
+                                                                                        side))
+                          for side in SIDES}
+            self._terrain = terrain
+        self._episode = self.rover.start_pose  # type: ignore[attr-defined]
+        centres = self.rover.sim.state().wheel_centres  # type: ignore[attr-defined]
+        fronts = {side: float(centres[k, 0]) for side, k in zip(SIDES, self._front, strict=True)}
+        return self._action(self.paths, fronts), state

@@ -15,6 +15,7 @@ vertical origin never moves and a new course is written into it in place
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -63,8 +64,19 @@ class RoverState:
     """(6,) rad/s."""
     wheel_centres: NDArray[np.float64]
     """(6, 3) m."""
+    carrier_pitch: NDArray[np.float64]
+    """(6,) rad: pitch (positive nose down) of the link each wheel turns on (bogie,
+    rocker or body).  A wheel's rotation relative to the ground is its joint
+    angle plus this."""
     contact_forces: NDArray[np.float64]
     """(6,) N, summed normal force of each wheel's contacts with the ground."""
+
+
+def _pitch(q: tuple[float, float, float, float]) -> float:
+    """Pitch (rad, positive nose down) of a frame's x-axis, from its quaternion (x, y, z, w)."""
+    x, y, z, w = q
+    forward = (1 - 2 * (y * y + z * z), 2 * (x * y + z * w), 2 * (x * z - y * w))
+    return math.atan2(-forward[2], math.hypot(forward[0], forward[1]))
 
 
 class RoverSim:
@@ -172,6 +184,10 @@ class RoverSim:
         self._wheel_links = [self.link_index[wheel_link(w)] for w in WHEEL_ORDER]
         self._suspension = [self.joint_index[j] for j in g.suspension_joints]
         self._wheel_of_link = {link: k for k, link in enumerate(self._wheel_links)}
+        carriers = [g.joints[wheel_joint(w)].parent for w in WHEEL_ORDER]
+        self._carrier_links = sorted({self.link_index[c] for c in carriers if c != g.base_link})
+        self._carrier_of_wheel = [self._carrier_links.index(self.link_index[c])
+                                  if c != g.base_link else -1 for c in carriers]
         for link in self._wheel_links:
             self.client.changeDynamics(rover, link, lateralFriction=WHEEL_FRICTION)
         for name, index in zip(g.suspension_joints, self._suspension, strict=True):
@@ -250,6 +266,8 @@ class RoverSim:
         wheels = self._joint_states(rover, self._wheels)
         # forward kinematics recomputed: the cached link poses lag one physics step
         centres = self._link_states(rover, self._wheel_links, computeForwardKinematics=True)
+        carriers = self._link_states(rover, self._carrier_links, computeForwardKinematics=True)
+        pitches = [_pitch(c[5]) for c in carriers] + [_pitch(orientation)]  # [-1]: the body
         forces = np.zeros(len(WHEEL_ORDER))
         for contact in self._contact_points(rover, self.terrain_id):
             wheel = self._wheel_of_link.get(contact[3])
@@ -265,6 +283,7 @@ class RoverSim:
             wheel_angles=np.array([s[0] for s in wheels]),
             wheel_speeds=np.array([s[1] for s in wheels]),
             wheel_centres=np.array([s[4] for s in centres]),
+            carrier_pitch=np.array([pitches[k] for k in self._carrier_of_wheel]),
             contact_forces=forces,
         )
 

@@ -1,0 +1,129 @@
+"""Terrain profiling (SMAC paper eqs. 1–4): the wheel-centre path z = T(x), built point by point.
+
+`TerrainProfile` holds a path on a uniform grid.  SMAC's profiler starts it flat
+under the rover (paper assumption 4) and extends it with the front wheel centre
+every control tick; the oracle wraps the true path in the same class.  Beyond
+the last known point the path is extrapolated linearly with the last measured
+slope (the controller's look-ahead); before the first it is held flat.
+
+Scalar queries (`height`, `slope`) are plain Python for the controller's inner
+loop; `heights` is vectorised for the localization filter.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+#: Over how much of the path's end the extrapolation slope is measured, m.
+SLOPE_BASE = 0.02
+
+
+class TerrainProfile:
+    """A wheel-centre path on a uniform grid, known from ``x0`` to `end`.
+
+    Args:
+        x0: first grid point, m.
+        z: path heights on the grid, m (at least two).
+        step: grid spacing, m.
+    """
+
+    def __init__(self, x0: float, z: ArrayLike, step: float) -> None:
+        heights = np.asarray(z, dtype=np.float64)
+        if heights.ndim != 1 or len(heights) < 2:
+            raise ValueError("a profile needs at least two heights")
+        self.x0 = float(x0)
+        self.step = float(step)
+        self._z = np.empty(max(4 * len(heights), 1024))
+        self._z[: len(heights)] = heights
+        self._n = len(heights)
+        self._last_x = self.end
+
+    @classmethod
+    def flat(cls, x_start: float, x_end: float, z: float, step: float = 0.005) -> TerrainProfile:
+        """A flat path at height ``z`` from ``x_start`` to ``x_end`` (the start assumption)."""
+        n = int(math.floor((x_end - x_start) / step)) + 1
+        return cls(x_start, np.full(max(n, 2), z), step)
+
+    @classmethod
+    def from_samples(cls, x: ArrayLike, z: ArrayLike, step: float = 0.005) -> TerrainProfile:
+        """Resample a known path (for example a terrain's true wheel-centre path)."""
+        x_arr = np.asarray(x, dtype=np.float64)
+        grid = np.arange(x_arr[0], x_arr[-1] + step / 2, step)
+        return cls(grid[0], np.interp(grid, x_arr, np.asarray(z, dtype=np.float64)), step)
+
+    # ---------------------------------------------------------------- building
+    @property
+    def end(self) -> float:
+        """The last known x, m."""
+        return self.x0 + (self._n - 1) * self.step
+
+    def add(self, x: float, z: float) -> None:
+        """Extend the path to the point (x, z), interpolating from the last point added.
+
+        Points at or behind the last one added do not rewrite the path, except
+        that a point within the last grid cell updates the last height (the
+        front wheel climbing in place, against a step face).
+        """
+        if x <= self._last_x:
+            if x > self.end - self.step:
+                self._z[self._n - 1] = z
+            return
+        last_z = self._z[self._n - 1]
+        last_x = self.end
+        n_new = int(math.floor((x - self.x0) / self.step)) + 1
+        if n_new > len(self._z):
+            self._z = np.concatenate([self._z, np.empty(max(n_new, len(self._z)))])
+        if n_new > self._n:
+            grid = self.x0 + self.step * np.arange(self._n, n_new)
+            self._z[self._n : n_new] = last_z + (z - last_z) * (grid - last_x) / (x - last_x)
+            self._n = n_new
+        self._last_x = x
+
+    # ---------------------------------------------------------------- queries
+    @property
+    def x(self) -> NDArray[np.float64]:
+        """Grid positions of the known path, m."""
+        return self.x0 + self.step * np.arange(self._n)
+
+    @property
+    def z(self) -> NDArray[np.float64]:
+        """Known path heights, m (a copy)."""
+        return self._z[: self._n].copy()
+
+    def end_slope(self) -> float:
+        """dz/dx over the last `SLOPE_BASE` of the known path."""
+        k = max(1, min(self._n - 1, int(round(SLOPE_BASE / self.step))))
+        return float((self._z[self._n - 1] - self._z[self._n - 1 - k]) / (k * self.step))
+
+    def height(self, x: float) -> float:
+        """T(x), m: interpolated, extrapolated with `end_slope` past the end, flat before x0."""
+        u = (x - self.x0) / self.step
+        if u <= 0.0:
+            return float(self._z[0])
+        i = int(u)
+        if i >= self._n - 1:
+            return float(self._z[self._n - 1] + (x - self.end) * self.end_slope())
+        return float(self._z[i] + (self._z[i + 1] - self._z[i]) * (u - i))
+
+    def slope(self, x: float) -> float:
+        """dT/dx at ``x``, over one grid cell (the end slope past the end)."""
+        u = (x - self.x0) / self.step
+        i = int(u)
+        if u < 0.0:
+            return 0.0
+        if i >= self._n - 1:
+            return self.end_slope()
+        return float((self._z[i + 1] - self._z[i]) / self.step)
+
+    def heights(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Vectorised `height`."""
+        u = np.clip((x - self.x0) / self.step, 0.0, None)
+        i = np.minimum(u.astype(np.intp), self._n - 2)
+        z = self._z[i] + (self._z[i + 1] - self._z[i]) * np.minimum(u - i, 1.0)
+        beyond = x > self.end
+        if beyond.any():
+            z[beyond] = self._z[self._n - 1] + (x[beyond] - self.end) * self.end_slope()
+        return z

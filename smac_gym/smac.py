@@ -1,0 +1,154 @@
+"""The SMAC estimator: terrain profiling and Markov localization, per side, from the observation.
+
+Each control tick, for each side (the sides are independent, paper assumption 1):
+
+1. kinematics: IMU pitch and suspension angles give Δf and Δb;
+2. predict: the middle wheel's encoder (plus the turn of its bogie, which the
+   encoder does not see) gives the rolled arc length, turned into Δx with the
+   profile slope under the estimate; the belief is convolved with
+   the slip-mixture motion kernel;
+3. update: the rear (and, where known, front) wheel heights predicted from the
+   profile weigh every cell;
+4. profile: with the middle wheel at the posterior mean x̂ on the profile, the
+   front wheel centre (x̂ + Δf_x, T(x̂) + Δf_z) extends the profile.
+
+Calibration (ours, from assumption 4): at reset the rover stands on flat
+ground, so the first reading of pitch and of every suspension angle is taken as
+its zero; this removes the sensors' per-episode biases.  The start pose (body
+x, z) anchors the map in world coordinates; nothing else comes from outside the
+observation.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from smac_gym.geometry import SIDES, WHEEL_ORDER
+from smac_gym.kinematics import SuspensionKinematics, Vec2
+from smac_gym.localization import MarkovLocalizer, sensor_log_likelihood
+from smac_gym.profiler import TerrainProfile
+
+
+@dataclass(frozen=True)
+class SMACParams:
+    """Estimator parameters (lengths in m)."""
+
+    cell: float = 0.004
+    """Grid spacing of the belief."""
+    window: float = 1.0
+    """Width of the belief window (about 1.3 rover lengths)."""
+    sigma_motion: float = 0.001
+    """No-slip displacement noise per tick, plus ``sigma_motion_rel`` × displacement."""
+    sigma_motion_rel: float = 0.05
+    """Relative no-slip displacement noise."""
+    p_slip: float = 0.1
+    """Probability that a tick slips (the plateau's weight)."""
+    slip_edge: float = 0.002
+    """Sigmoid edge width of the slip plateau."""
+    sigma_front: float = 0.004
+    """Height mismatch tolerated for the front wheel."""
+    sigma_rear: float = 0.004
+    """Height mismatch tolerated for the rear wheel."""
+    profile_step: float = 0.005
+    """Grid spacing of the profile."""
+
+
+class SMACEstimator:
+    """Both sides' profiles and middle-wheel beliefs, updated from observations.
+
+    Args:
+        kinematics: the suspension's measurement transform (`PlanarKinematics`).
+        wheel_radius: m.
+        obs_slices: the environment's observation layout.
+        suspension_names: observation names of the suspension angles, in the
+            kinematics' joint order.
+        params: estimator parameters.
+    """
+
+    def __init__(
+        self,
+        kinematics: SuspensionKinematics,
+        wheel_radius: float,
+        obs_slices: dict[str, slice],
+        suspension_names: list[str],
+        params: SMACParams | None = None,
+    ) -> None:
+        self.kinematics = kinematics
+        self.wheel_radius = wheel_radius
+        self.params = params or SMACParams()
+        self._pitch = obs_slices["imu_pitch"].start
+        self._angles = [obs_slices[name].start for name in suspension_names]
+        self._wheel_angle = obs_slices["wheel_angle"]
+        self._middle_index = [WHEEL_ORDER.index(f"middle_{side}") for side in SIDES]
+        self._carrier = np.zeros(len(SIDES))
+        self.profiles: dict[str, TerrainProfile] = {}
+        self.localizers: dict[str, MarkovLocalizer] = {}
+        self.offsets: dict[str, tuple[Vec2, Vec2]] = {}
+        self._zero_pitch = 0.0
+        self._zero_angles = np.zeros(len(suspension_names))
+        self._previous_wheel_angles = np.zeros(len(WHEEL_ORDER))
+
+    def _measure(self, observation: NDArray) -> tuple[dict[str, tuple[Vec2, Vec2]], NDArray]:
+        """Δf, Δb per side, and the pitch of each middle wheel's carrier link (rad)."""
+        pitch = float(observation[self._pitch]) - self._zero_pitch
+        angles = [float(observation[i]) - z for i, z in zip(self._angles, self._zero_angles,
+                                                              strict=True)]
+        carrier = np.array([self.kinematics.carrier_pitch(pitch, angles, side, "middle")
+                            for side in SIDES])
+        return self.kinematics.offsets(pitch, angles), carrier
+
+    def reset(self, observation: NDArray, body_x: float, body_z: float) -> None:
+        """Start an episode: calibrate on the flat start and lay the flat initial profile.
+
+        Args:
+            observation: the first observation of the episode.
+            body_x, body_z: the body's start position in world coordinates, m.
+        """
+        p = self.params
+        self._zero_pitch = float(observation[self._pitch])
+        self._zero_angles = np.array([float(observation[i]) for i in self._angles])
+        self._previous_wheel_angles = observation[self._wheel_angle].astype(np.float64)
+        zeros = [0.0] * len(self._angles)
+        for side in SIDES:
+            mx, mz = self.kinematics.wheel_centre(0.0, zeros, side, "middle")
+            fx, _ = self.kinematics.wheel_centre(0.0, zeros, side, "front")
+            bx, _ = self.kinematics.wheel_centre(0.0, zeros, side, "rear")
+            x_middle, z_middle = body_x + mx, body_z + mz
+            self.profiles[side] = TerrainProfile.flat(body_x + bx - 0.1, body_x + fx, z_middle,
+                                                      p.profile_step)
+            self.localizers[side] = MarkovLocalizer(
+                x_middle, cell=p.cell, window=p.window, sigma_motion=p.sigma_motion,
+                sigma_motion_rel=p.sigma_motion_rel, p_slip=p.p_slip, slip_edge=p.slip_edge)
+        self.offsets, self._carrier = self._measure(observation)
+
+    def update(self, observation: NDArray) -> None:
+        """One tick of both sides: predict, update, extend the profile."""
+        p = self.params
+        self.offsets, carrier = self._measure(observation)
+        wheel_angles = observation[self._wheel_angle].astype(np.float64)
+        turned = wheel_angles - self._previous_wheel_angles
+        # the arc rolled: the encoder's turn plus the turn of the bogie it is mounted on
+        rolled = (turned[self._middle_index] + carrier - self._carrier) * self.wheel_radius
+        self._previous_wheel_angles = wheel_angles
+        self._carrier = carrier
+        for k, side in enumerate(SIDES):
+            profile, localizer = self.profiles[side], self.localizers[side]
+            slope = profile.slope(localizer.mean)
+            localizer.predict(float(rolled[k]) / math.sqrt(1.0 + slope * slope))
+            front, rear = self.offsets[side]
+            localizer.update(sensor_log_likelihood(localizer.grid, profile, front, rear,
+                                                   p.sigma_front, p.sigma_rear))
+            x = localizer.mean
+            profile.add(x + front[0], profile.height(x) + front[1])
+
+    def position(self, side: str) -> float:
+        """The middle wheel's estimated x (posterior mean), m."""
+        return self.localizers[side].mean
+
+    def front_position(self, side: str) -> float:
+        """The front wheel's estimated x, m: x̂ + Δf_x."""
+        return self.localizers[side].mean + self.offsets[side][0][0]

@@ -24,8 +24,10 @@ from collections.abc import Callable
 from smac_gym.kinematics import SideLinks
 from smac_gym.profiler import TerrainProfile
 
-#: Iterations of the rigid-link placements (Newton, falling back to bisection).
+#: Iterations of the rigid-link placements (Newton, falling back to bisection) ...
 NEWTON_STEPS = 12
+#: ... until x moves less than this, m.
+TOLERANCE = 1e-7
 
 
 def _at_distance(
@@ -41,7 +43,8 @@ def _at_distance(
     inside, outside = x_ref, x_ref + length if ahead else x_ref - length  # g < 0, g ≥ 0
     x = min(max(guess, min(inside, outside)), max(inside, outside))
     for _ in range(NEWTON_STEPS):
-        dx, dz = x - x_ref, profile.height(x) - z_ref
+        z, slope = profile.height_slope(x)
+        dx, dz = x - x_ref, z - z_ref
         g = dx * dx + dz * dz - length * length
         if abs(g) < 1e-12:
             break
@@ -49,10 +52,13 @@ def _at_distance(
             inside = x
         else:
             outside = x
-        dg = 2.0 * dx + 2.0 * dz * profile.slope(x)
+        dg = 2.0 * dx + 2.0 * dz * slope
         step = x - g / dg if dg != 0.0 else inside
         lo, hi = min(inside, outside), max(inside, outside)
-        x = step if lo < step < hi else 0.5 * (inside + outside)
+        new = step if lo < step < hi else 0.5 * (inside + outside)
+        if abs(new - x) < TOLERANCE:
+            return new
+        x = new
     return x
 
 
@@ -71,6 +77,8 @@ class WheelSpeedController:
         self.links = links
         self.wheel_radius = wheel_radius
         self.max_wheel_speed = max_wheel_speed
+        # the last placement of each side: the next tick's starting guess
+        self._previous: dict[str, tuple[float, float, float]] = {}
 
     def place(
         self, profile: TerrainProfile, x_front: float, side: str,
@@ -121,8 +129,13 @@ class WheelSpeedController:
         slope = profile.slope(x_front)
         x_next = _at_distance(profile, x_front, profile.height(x_front), step,
                               x_front + step / math.sqrt(1.0 + slope * slope), ahead=True)
-        now, pitch_now = self.place(profile, x_front, side)
-        later, pitch_later = self.place(profile, x_next, side, guess=(now[1], now[2]))
+        previous = self._previous.get(side)
+        guess = None if previous is None else (previous[1] + x_front - previous[0],
+                                               previous[2] + x_front - previous[0])
+        now, pitch_now = self.place(profile, x_front, side, guess=guess)
+        later, pitch_later = self.place(profile, x_next, side, guess=(now[1] + x_next - x_front,
+                                                                       now[2] + x_next - x_front))
+        self._previous[side] = later
         carrier_turn = (pitch_later[0] - pitch_now[0],) * 2 + (pitch_later[1] - pitch_now[1],)
         height: Callable[[float], float] = profile.height
         commands = []

@@ -18,7 +18,9 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from smac_gym.profiler import TerrainProfile
+_TINY = 1e-300
+#: Motion kernels are cached per displacement rounded to this, m.
+KERNEL_QUANTUM = 1e-4
 
 
 def motion_kernel(
@@ -42,18 +44,21 @@ def motion_kernel(
         ``(first, kernel)``: the kernel's first entry is the probability of a
         displacement of ``first`` cells; the kernel sums to 1.
     """
-    sign = 1.0 if distance >= 0 else -1.0
     d = abs(distance)
     reach = 4.0 * max(sigma, edge)
     first = int(math.floor(-reach / cell))
     last = int(math.ceil((d + reach) / cell))
-    offsets = cell * np.arange(first, last + 1)
-    gauss = np.exp(-0.5 * ((offsets - d) / sigma) ** 2)
-    kernel = (1.0 - p_slip) * gauss / gauss.sum()
+    offsets = [cell * k for k in range(first, last + 1)]
+    exp = math.exp
+    gauss = [exp(-0.5 * ((o - d) / sigma) ** 2) for o in offsets]
+    g_total = sum(gauss)
+    kernel = np.array(gauss) * ((1.0 - p_slip) / g_total)
     if p_slip > 0:
-        plateau = 1.0 / (1.0 + np.exp(-offsets / edge)) / (1.0 + np.exp((offsets - d) / edge))
-        kernel += p_slip * plateau / plateau.sum()
-    if sign < 0:  # driving backwards: mirror
+        plateau = [1.0 / ((1.0 + exp(max(-o / edge, -700.0))) * (1.0 + exp(min((o - d) / edge,
+                                                                              700.0))))
+                   for o in offsets]
+        kernel += np.array(plateau) * (p_slip / sum(plateau))
+    if distance < 0:  # driving backwards: mirror
         return -last, kernel[::-1].copy()
     return first, kernel
 
@@ -74,39 +79,49 @@ def predict(belief: NDArray[np.float64], first: int, kernel: NDArray[np.float64]
 
 
 def update(belief: NDArray[np.float64], log_likelihood: NDArray[np.float64]) -> NDArray:
-    """Measurement update: belief × likelihood, normalised in log space (log-sum-exp)."""
-    with np.errstate(divide="ignore"):
-        log_posterior = np.log(belief) + log_likelihood
-    peak = log_posterior.max()
-    if not np.isfinite(peak):  # the measurement contradicts every cell: keep the prior
+    """Measurement update: belief × likelihood, normalised in log space (log-sum-exp).
+
+    Empty cells (probability 0) enter as 1e-300, which the exponential returns
+    to 0 unless every occupied cell is ~700 nats less likely.
+    """
+    log_posterior = np.log(np.maximum(belief, _TINY)) + log_likelihood
+    posterior = np.exp(log_posterior - log_posterior.max())
+    total = posterior.sum()
+    if not total > 0.0:  # the measurement contradicts every occupied cell: keep the prior
         return belief.copy()
-    posterior = np.exp(log_posterior - peak)
-    return posterior / posterior.sum()
+    return posterior / total
 
 
 def sensor_log_likelihood(
-    grid: NDArray[np.float64],
-    profile: TerrainProfile,
+    z_middle: NDArray[np.float64],
+    z_front: NDArray[np.float64],
+    z_rear: NDArray[np.float64],
     delta_front: tuple[float, float],
     delta_rear: tuple[float, float],
     sigma_front: float,
     sigma_rear: float,
+    front_known: int | None = None,
 ) -> NDArray[np.float64]:
-    """log p(z | x) for a middle wheel at each ``grid`` x (paper eq. 8).
+    """log p(z | x) for a middle wheel at each candidate cell (paper eq. 8).
 
     The middle wheel at (x, T(x)) puts the rear wheel at (x + Δb_x, T(x) + Δb_z)
     and the front wheel at (x + Δf_x, T(x) + Δf_z); both should lie on the
-    profile.  The front term applies only where T is known at x + Δf_x.
+    profile, up to Gaussian mismatches of σ_b and σ_f.
+
+    Args:
+        z_middle: T(x) at the candidate cells, m.
+        z_front: T(x + Δf_x), m.
+        z_rear: T(x + Δb_x), m.
+        delta_front, delta_rear: the measured offsets Δf and Δb, m.
+        sigma_front, sigma_rear: standard deviations of the mismatches, m.
+        front_known: the front term applies only to the first ``front_known``
+            cells (where T is known at x + Δf_x); None: to all.
     """
-    z_middle = profile.heights(grid)
-    rear = profile.heights(grid + delta_rear[0]) - (z_middle + delta_rear[1])
-    log_likelihood = -0.5 * (rear / sigma_rear) ** 2
-    front_x = grid + delta_front[0]
-    known = front_x <= profile.end
-    if known.any():
-        front = profile.heights(front_x[known]) - (z_middle[known] + delta_front[1])
-        log_likelihood[known] -= 0.5 * (front / sigma_front) ** 2
-    return log_likelihood
+    rear = (z_rear - z_middle - delta_rear[1]) / sigma_rear
+    front = (z_front - z_middle - delta_front[1]) / sigma_front
+    if front_known is not None:
+        front[max(front_known, 0) :] = 0.0
+    return -0.5 * (rear * rear + front * front)
 
 
 class MarkovLocalizer:
@@ -123,6 +138,7 @@ class MarkovLocalizer:
         slip_edge: sigmoid edge width of the slip plateau, m.
         sigma_start: spread of the initial belief, m.
         recentre: move the window when the estimate is this far from its centre, m.
+        grid_origin: align the cells with a grid through this x (a profile's), m.
     """
 
     def __init__(
@@ -136,6 +152,7 @@ class MarkovLocalizer:
         slip_edge: float = 0.002,
         sigma_start: float = 0.005,
         recentre: float = 0.1,
+        grid_origin: float | None = None,
     ) -> None:
         self.cell = cell
         self.n = int(round(window / cell)) | 1
@@ -145,19 +162,25 @@ class MarkovLocalizer:
         self.slip_edge = slip_edge
         self.recentre_distance = recentre
         self.origin = x0 - cell * (self.n // 2)
+        if grid_origin is not None:
+            self.origin = grid_origin + cell * round((self.origin - grid_origin) / cell)
+        self._offsets = cell * np.arange(self.n)
+        self._kernels: dict[int, tuple[int, NDArray[np.float64]]] = {}
         grid = self.grid
         belief = np.exp(-0.5 * ((grid - x0) / sigma_start) ** 2)
         self.belief = belief / belief.sum()
+        self._cells = np.arange(self.n)
+        self._mean = float(grid @ self.belief)
 
     @property
     def grid(self) -> NDArray[np.float64]:
         """Cell positions, m."""
-        return self.origin + self.cell * np.arange(self.n)
+        return self.origin + self._offsets
 
     @property
     def mean(self) -> float:
         """Posterior mean of x, m."""
-        return float(self.origin + self.cell * (np.arange(self.n) @ self.belief))
+        return self._mean
 
     @property
     def std(self) -> float:
@@ -167,17 +190,32 @@ class MarkovLocalizer:
         return float(np.sqrt(max(((grid - mean) ** 2) @ self.belief, 0.0)))
 
     def predict(self, distance: float) -> None:
-        """Motion update for a displacement of ``distance`` m reported by the encoder."""
-        sigma = self.sigma_motion + self.sigma_motion_rel * abs(distance)
-        first, kernel = motion_kernel(distance, self.cell, sigma, self.p_slip, self.slip_edge)
-        self.belief = predict(self.belief, first, kernel)
+        """Motion update for a displacement of ``distance`` m reported by the encoder.
+
+        Kernels are cached by the distance rounded to `KERNEL_QUANTUM` (the
+        rover repeats the same displacement tick after tick).
+        """
+        key = round(distance / KERNEL_QUANTUM)
+        cached = self._kernels.get(key)
+        if cached is None:
+            d = key * KERNEL_QUANTUM
+            sigma = self.sigma_motion + self.sigma_motion_rel * abs(d)
+            cached = motion_kernel(d, self.cell, sigma, self.p_slip, self.slip_edge)
+            if len(self._kernels) < 4096:
+                self._kernels[key] = cached
+        self.belief = predict(self.belief, *cached)
+        self._mean = self._posterior_mean()
 
     def update(self, log_likelihood: NDArray[np.float64]) -> None:
         """Measurement update with a log-likelihood on `grid`, then follow the estimate."""
         self.belief = update(self.belief, log_likelihood)
-        shift = int(round((self.mean - (self.origin + self.cell * (self.n // 2))) / self.cell))
+        self._mean = self._posterior_mean()
+        shift = int(round((self._mean - (self.origin + self.cell * (self.n // 2))) / self.cell))
         if abs(shift) * self.cell > self.recentre_distance:
             self._shift(shift)
+
+    def _posterior_mean(self) -> float:
+        return float(self.origin + self.cell * (self._cells @ self.belief))
 
     def _shift(self, cells: int) -> None:
         moved = np.zeros_like(self.belief)
@@ -187,3 +225,4 @@ class MarkovLocalizer:
             moved[-cells:] = self.belief[:cells]
         self.belief = moved / moved.sum()
         self.origin += cells * self.cell
+        self._mean = self._posterior_mean()

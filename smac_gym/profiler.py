@@ -1,13 +1,15 @@
 """Terrain profiling (SMAC paper eqs. 1–4): the wheel-centre path z = T(x), built point by point.
 
 `TerrainProfile` holds a path on a uniform grid.  SMAC's profiler starts it flat
-under the rover (paper assumption 4) and extends it with the front wheel centre
-every control tick; the oracle wraps the true path in the same class.  Beyond
-the last known point the path is extrapolated linearly with the last measured
-slope (the controller's look-ahead); before the first it is held flat.
+under and behind the rover (paper assumption 4) and extends it with the front
+wheel centre every control tick; the oracle wraps the true path in the same
+class.  Beyond the last known point the path is extrapolated linearly with the
+last measured slope (the controller's look-ahead); before the first it is flat.
 
-Scalar queries (`height`, `slope`) are plain Python for the controller's inner
-loop; `heights` is vectorised for the localization filter.
+The buffer behind the known path always holds that extrapolation, so that the
+localization filter, whose cells lie on the same grid, reads T at every cell
+with two array slices (`heights_on_grid`).  Scalar queries (`height`, `slope`)
+are plain Python for the controller's inner loop.
 """
 
 from __future__ import annotations
@@ -19,6 +21,8 @@ from numpy.typing import ArrayLike, NDArray
 
 #: Over how much of the path's end the extrapolation slope is measured, m.
 SLOPE_BASE = 0.02
+#: How far past the known end the buffer holds the extrapolation, m.
+LOOK_AHEAD = 2.0
 
 
 class TerrainProfile:
@@ -36,10 +40,13 @@ class TerrainProfile:
             raise ValueError("a profile needs at least two heights")
         self.x0 = float(x0)
         self.step = float(step)
-        self._z = np.empty(max(4 * len(heights), 1024))
+        self._tail = int(math.ceil(LOOK_AHEAD / step))
+        self._ramp = self.step * np.arange(1, self._tail + 3)
+        self._z = np.empty(max(4 * len(heights), 1024) + self._tail + 2)
         self._z[: len(heights)] = heights
         self._n = len(heights)
         self._last_x = self.end
+        self._refresh_tail()
 
     @classmethod
     def flat(cls, x_start: float, x_end: float, z: float, step: float = 0.005) -> TerrainProfile:
@@ -70,17 +77,28 @@ class TerrainProfile:
         if x <= self._last_x:
             if x > self.end - self.step:
                 self._z[self._n - 1] = z
+                self._refresh_tail()
             return
         last_z = self._z[self._n - 1]
         last_x = self.end
         n_new = int(math.floor((x - self.x0) / self.step)) + 1
-        if n_new > len(self._z):
-            self._z = np.concatenate([self._z, np.empty(max(n_new, len(self._z)))])
+        if n_new + self._tail + 2 > len(self._z):
+            self._z = np.concatenate([self._z, np.empty(len(self._z))])
         if n_new > self._n:
-            grid = self.x0 + self.step * np.arange(self._n, n_new)
-            self._z[self._n : n_new] = last_z + (z - last_z) * (grid - last_x) / (x - last_x)
+            rate = (z - last_z) / (x - last_x)
+            for i in range(self._n, n_new):  # usually one or two cells a tick
+                self._z[i] = last_z + rate * (self.x0 + self.step * i - last_x)
             self._n = n_new
         self._last_x = x
+        self._refresh_tail()
+
+    def _refresh_tail(self) -> None:
+        """Re-measure the end slope and write the extrapolation behind the known path."""
+        n = self._n
+        k = max(1, min(n - 1, int(round(SLOPE_BASE / self.step))))
+        self._end_slope = float((self._z[n - 1] - self._z[n - 1 - k]) / (k * self.step))
+        np.multiply(self._ramp, self._end_slope, out=self._z[n : n + self._tail + 2])
+        self._z[n : n + self._tail + 2] += self._z[n - 1]
 
     # ---------------------------------------------------------------- queries
     @property
@@ -95,8 +113,7 @@ class TerrainProfile:
 
     def end_slope(self) -> float:
         """dz/dx over the last `SLOPE_BASE` of the known path."""
-        k = max(1, min(self._n - 1, int(round(SLOPE_BASE / self.step))))
-        return float((self._z[self._n - 1] - self._z[self._n - 1 - k]) / (k * self.step))
+        return self._end_slope
 
     def height(self, x: float) -> float:
         """T(x), m: interpolated, extrapolated with `end_slope` past the end, flat before x0."""
@@ -105,8 +122,9 @@ class TerrainProfile:
             return float(self._z[0])
         i = int(u)
         if i >= self._n - 1:
-            return float(self._z[self._n - 1] + (x - self.end) * self.end_slope())
-        return float(self._z[i] + (self._z[i + 1] - self._z[i]) * (u - i))
+            return float(self._z[self._n - 1] + (x - self.end) * self._end_slope)
+        z0 = self._z[i]
+        return float(z0 + (self._z[i + 1] - z0) * (u - i))
 
     def slope(self, x: float) -> float:
         """dT/dx at ``x``, over one grid cell (the end slope past the end)."""
@@ -115,15 +133,37 @@ class TerrainProfile:
         if u < 0.0:
             return 0.0
         if i >= self._n - 1:
-            return self.end_slope()
+            return self._end_slope
         return float((self._z[i + 1] - self._z[i]) / self.step)
+
+    def height_slope(self, x: float) -> tuple[float, float]:
+        """`height` and `slope` at ``x`` in one look-up."""
+        u = (x - self.x0) / self.step
+        if u <= 0.0:
+            return float(self._z[0]), 0.0
+        i = int(u)
+        if i >= self._n - 1:
+            return float(self._z[self._n - 1] + (x - self.end) * self._end_slope), self._end_slope
+        z0 = self._z[i]
+        dz = self._z[i + 1] - z0
+        return float(z0 + dz * (u - i)), float(dz / self.step)
 
     def heights(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
         """Vectorised `height`."""
-        u = np.clip((x - self.x0) / self.step, 0.0, None)
-        i = np.minimum(u.astype(np.intp), self._n - 2)
-        z = self._z[i] + (self._z[i + 1] - self._z[i]) * np.minimum(u - i, 1.0)
-        beyond = x > self.end
-        if beyond.any():
-            z[beyond] = self._z[self._n - 1] + (x[beyond] - self.end) * self.end_slope()
-        return z
+        return np.array([self.height(float(v)) for v in np.ravel(x)]).reshape(np.shape(x))
+
+    def heights_on_grid(self, first: int, count: int, offset: float) -> NDArray[np.float64]:
+        """T at x = x0 + (first + j)·step + ``offset`` for j < ``count``, m.
+
+        Two slices of the grid and one interpolation weight: the fast path for
+        the localization filter, whose cells lie on this grid.  The cells must
+        lie at or after x0 and at most `LOOK_AHEAD` past the known end.
+        """
+        shift = offset / self.step
+        k = math.floor(shift)
+        weight = shift - k
+        lo = first + k
+        if lo < 0 or lo + count + 1 > self._n + self._tail + 2:
+            raise ValueError("cells outside the profile's buffer")
+        z = self._z
+        return z[lo : lo + count] * (1.0 - weight) + z[lo + 1 : lo + count + 1] * weight

@@ -37,8 +37,8 @@ from smac_gym.profiler import TerrainProfile
 class SMACParams:
     """Estimator parameters (lengths in m)."""
 
-    cell: float = 0.004
-    """Grid spacing of the belief."""
+    cell: float = 0.005
+    """Grid spacing of the belief and of the profile (one grid for both)."""
     window: float = 1.0
     """Width of the belief window (about 1.3 rover lengths)."""
     sigma_motion: float = 0.001
@@ -53,8 +53,6 @@ class SMACParams:
     """Height mismatch tolerated for the front wheel."""
     sigma_rear: float = 0.004
     """Height mismatch tolerated for the rear wheel."""
-    profile_step: float = 0.005
-    """Grid spacing of the profile."""
 
 
 class SMACEstimator:
@@ -118,11 +116,13 @@ class SMACEstimator:
             fx, _ = self.kinematics.wheel_centre(0.0, zeros, side, "front")
             bx, _ = self.kinematics.wheel_centre(0.0, zeros, side, "rear")
             x_middle, z_middle = body_x + mx, body_z + mz
-            self.profiles[side] = TerrainProfile.flat(body_x + bx - 0.1, body_x + fx, z_middle,
-                                                      p.profile_step)
+            # flat from well behind the rover: the belief window never reaches past its start
+            profile = TerrainProfile.flat(body_x + bx - p.window, body_x + fx, z_middle, p.cell)
+            self.profiles[side] = profile
             self.localizers[side] = MarkovLocalizer(
                 x_middle, cell=p.cell, window=p.window, sigma_motion=p.sigma_motion,
-                sigma_motion_rel=p.sigma_motion_rel, p_slip=p.p_slip, slip_edge=p.slip_edge)
+                sigma_motion_rel=p.sigma_motion_rel, p_slip=p.p_slip, slip_edge=p.slip_edge,
+                grid_origin=profile.x0)
         self.offsets, self._carrier = self._measure(observation)
 
     def update(self, observation: NDArray) -> None:
@@ -140,8 +140,14 @@ class SMACEstimator:
             slope = profile.slope(localizer.mean)
             localizer.predict(float(rolled[k]) / math.sqrt(1.0 + slope * slope))
             front, rear = self.offsets[side]
-            localizer.update(sensor_log_likelihood(localizer.grid, profile, front, rear,
-                                                   p.sigma_front, p.sigma_rear))
+            first = int(round((localizer.origin - profile.x0) / profile.step))
+            n = localizer.n
+            known = int(math.floor((profile.end - front[0] - localizer.origin) / profile.step)) + 1
+            localizer.update(sensor_log_likelihood(
+                profile.heights_on_grid(first, n, 0.0),
+                profile.heights_on_grid(first, n, front[0]),
+                profile.heights_on_grid(first, n, rear[0]),
+                front, rear, p.sigma_front, p.sigma_rear, front_known=known))
             x = localizer.mean
             profile.add(x + front[0], profile.height(x) + front[1])
 

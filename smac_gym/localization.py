@@ -217,6 +217,18 @@ class MarkovLocalizer:
     def _posterior_mean(self) -> float:
         return float(self.origin + self.cell * (self._cells @ self.belief))
 
+    @property
+    def map(self) -> float:
+        """The most probable x, refined between cells by a parabola through the peak, m."""
+        i = int(np.argmax(self.belief))
+        offset = 0.0
+        if 0 < i < self.n - 1:
+            left, peak, right = self.belief[i - 1], self.belief[i], self.belief[i + 1]
+            curvature = left - 2.0 * peak + right
+            if curvature < 0.0:
+                offset = 0.5 * (left - right) / curvature
+        return float(self.origin + self.cell * (i + offset))
+
     def _shift(self, cells: int) -> None:
         moved = np.zeros_like(self.belief)
         if cells > 0:

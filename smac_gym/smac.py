@@ -9,7 +9,7 @@ Each control tick, for each side (the sides are independent, paper assumption 1)
    the slip-mixture motion kernel;
 3. update: the rear (and, where known, front) wheel heights predicted from the
    profile weigh every cell;
-4. profile: with the middle wheel at the posterior mean x̂ on the profile, the
+4. profile: with the middle wheel at the belief's maximum x̂ on the profile, the
    front wheel centre (x̂ + Δf_x, T(x̂) + Δf_z) extends the profile.
 
 Calibration (ours, from assumption 4): at reset the rover stands on flat
@@ -22,6 +22,7 @@ observation.
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -45,14 +46,44 @@ class SMACParams:
     """No-slip displacement noise per tick, plus ``sigma_motion_rel`` × displacement."""
     sigma_motion_rel: float = 0.05
     """Relative no-slip displacement noise."""
-    p_slip: float = 0.1
-    """Probability that a tick slips (the plateau's weight)."""
+    p_slip: float = 0.02
+    """Probability that a tick slips (the plateau's weight).  Its mean is half the
+    commanded distance, so on ground where nothing corrects the belief (flat) the
+    estimate lags by p_slip / 2 of the distance: 0.1 measured 3.4 cm RMS, 0.02
+    0.8 cm."""
     slip_edge: float = 0.002
     """Sigmoid edge width of the slip plateau."""
     sigma_front: float = 0.004
     """Height mismatch tolerated for the front wheel."""
     sigma_rear: float = 0.004
     """Height mismatch tolerated for the rear wheel."""
+    smoothing: int = 9
+    """Front-wheel points in the local line fit that smooths the profile (1: none)."""
+
+
+class LocalLineFit:
+    """Smooths the profiled points: each new point is replaced by the least-squares
+    line through the last ``n`` points, evaluated at its x.  A line follows ramps
+    without lag, so only the measurement noise is averaged out (ours, not the
+    paper's: the profile feeds slopes to the controller, which amplify noise).
+    """
+
+    def __init__(self, n: int) -> None:
+        self.points: deque[tuple[float, float]] = deque(maxlen=max(1, n))
+
+    def add(self, x: float, z: float) -> tuple[float, float]:
+        """Add a measured point; returns it with its height smoothed."""
+        self.points.append((x, z))
+        count = len(self.points)
+        if count < 3:
+            return x, z
+        mean_x = sum(p[0] for p in self.points) / count
+        mean_z = sum(p[1] for p in self.points) / count
+        sxx = sum((p[0] - mean_x) ** 2 for p in self.points)
+        if sxx < 1e-12:  # the front wheel is standing still: average
+            return x, mean_z
+        sxz = sum((p[0] - mean_x) * (p[1] - mean_z) for p in self.points)
+        return x, mean_z + sxz / sxx * (x - mean_x)
 
 
 class SMACEstimator:
@@ -124,6 +155,7 @@ class SMACEstimator:
                 sigma_motion_rel=p.sigma_motion_rel, p_slip=p.p_slip, slip_edge=p.slip_edge,
                 grid_origin=profile.x0)
         self.offsets, self._carrier = self._measure(observation)
+        self._smoothers = {side: LocalLineFit(p.smoothing) for side in SIDES}
 
     def update(self, observation: NDArray) -> None:
         """One tick of both sides: predict, update, extend the profile."""
@@ -148,13 +180,13 @@ class SMACEstimator:
                 profile.heights_on_grid(first, n, front[0]),
                 profile.heights_on_grid(first, n, rear[0]),
                 front, rear, p.sigma_front, p.sigma_rear, front_known=known))
-            x = localizer.mean
-            profile.add(x + front[0], profile.height(x) + front[1])
+            x = localizer.map
+            profile.add(*self._smoothers[side].add(x + front[0], profile.height(x) + front[1]))
 
     def position(self, side: str) -> float:
-        """The middle wheel's estimated x (posterior mean), m."""
-        return self.localizers[side].mean
+        """The middle wheel's estimated x̂ (the belief's maximum), m."""
+        return self.localizers[side].map
 
     def front_position(self, side: str) -> float:
         """The front wheel's estimated x, m: x̂ + Δf_x."""
-        return self.localizers[side].mean + self.offsets[side][0][0]
+        return self.localizers[side].map + self.offsets[side][0][0]

@@ -1,0 +1,73 @@
+"""Episode metrics, computed from the ``info`` stream (and, for estimators, their estimates).
+
+Definitions (per episode):
+
+* slip per metre: Σ over wheels of ∫|slip_velocity| dt, divided by the distance
+  travelled (m of slip per m driven);
+* energy per metre: motor energy Σ ∫|τ·ω| dt divided by the distance, J/m;
+* terrain-profile RMSE: the estimated wheel-centre path against the true one
+  (`Terrain.wheel_centre_path`), over the stretch the front wheel profiled
+  (from its start position to the end of the profile), both sides pooled, m;
+* localization RMSE: the middle wheels' estimated x against the true one, over
+  every step, both sides pooled, m.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+
+def slip_per_meter(infos: Sequence[dict[str, Any]], dt: float) -> float:
+    """Σ over wheels of ∫|slip_velocity| dt over the episode, per metre travelled."""
+    slip = sum(float(np.abs(info["slip_velocity"]).sum()) for info in infos) * dt
+    return slip / max(infos[-1]["distance_travelled"], 1e-9)
+
+
+def energy_per_meter(infos: Sequence[dict[str, Any]]) -> float:
+    """Motor energy over the episode, J per metre travelled."""
+    return sum(info["energy"] for info in infos) / max(infos[-1]["distance_travelled"], 1e-9)
+
+
+def profile_rmse(
+    estimated: Sequence[tuple[NDArray, NDArray]],
+    true: Sequence[tuple[NDArray, NDArray]],
+    x_from: Sequence[float],
+) -> float:
+    """RMSE (m) of estimated paths against true ones, pooled over sides.
+
+    Args:
+        estimated: per side, the estimated path ``(x, z)``.
+        true: per side, the true path ``(x, z)``, densely sampled.
+        x_from: per side, where the comparison starts (the front wheel's start).
+    """
+    errors = []
+    for (x, z), (tx, tz), start in zip(estimated, true, x_from, strict=True):
+        keep = x >= start
+        errors.append(z[keep] - np.interp(x[keep], tx, tz))
+    pooled = np.concatenate(errors)
+    return float(np.sqrt(np.mean(pooled**2))) if len(pooled) else float("nan")
+
+
+def rmse(errors: Sequence[float]) -> float:
+    """Root mean square of a sequence of errors."""
+    values = np.asarray(errors, dtype=np.float64)
+    return float(np.sqrt(np.mean(values**2))) if len(values) else float("nan")
+
+
+def ci95(values: Sequence[float]) -> float:
+    """Half-width of the 95 % confidence interval of the mean (Student t; 0 for one value)."""
+    values = np.asarray(values, dtype=np.float64)
+    n = len(values)
+    if n < 2:
+        return 0.0
+    return float(_T95[min(n - 1, len(_T95)) - 1] * values.std(ddof=1) / np.sqrt(n))
+
+
+# two-sided 95 % Student t quantiles for 1..30 degrees of freedom (then ~normal)
+_T95 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179,
+        2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064,
+        2.060, 2.056, 2.052, 2.048, 2.045, 2.042, 1.960)

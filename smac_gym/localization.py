@@ -50,9 +50,16 @@ def motion_kernel(
     last = int(math.ceil((d + reach) / cell))
     offsets = [cell * k for k in range(first, last + 1)]
     exp = math.exp
-    gauss = [exp(-0.5 * ((o - d) / sigma) ** 2) for o in offsets]
+    # No slip: a zero-mean Gaussian on the cells, moved by d with linear interpolation
+    # between the two cells around it, so the kernel's mean is exactly d at any cell size.
+    shift = d / cell
+    whole = int(math.floor(shift))
+    frac = shift - whole
+    gauss = [exp(-0.5 * ((o - whole * cell) / sigma) ** 2) for o in offsets]
     g_total = sum(gauss)
-    kernel = np.array(gauss) * ((1.0 - p_slip) / g_total)
+    gauss_kernel = np.array(gauss) / g_total
+    kernel = (1.0 - p_slip) * (1.0 - frac) * gauss_kernel
+    kernel[1:] += (1.0 - p_slip) * frac * gauss_kernel[:-1]
     if p_slip > 0:
         plateau = [1.0 / ((1.0 + exp(max(-o / edge, -700.0))) * (1.0 + exp(min((o - d) / edge,
                                                                               700.0))))
@@ -85,43 +92,47 @@ def update(belief: NDArray[np.float64], log_likelihood: NDArray[np.float64]) -> 
     to 0 unless every occupied cell is ~700 nats less likely.
     """
     log_posterior = np.log(np.maximum(belief, _TINY)) + log_likelihood
-    posterior = np.exp(log_posterior - log_posterior.max())
+    peak = log_posterior.max()
+    if not np.isfinite(peak):  # the measurement contradicts every cell: keep the prior
+        return belief.copy()
+    posterior = np.exp(log_posterior - peak)
     total = posterior.sum()
-    if not total > 0.0:  # the measurement contradicts every occupied cell: keep the prior
+    if not total > 0.0:
         return belief.copy()
     return posterior / total
 
 
 def sensor_log_likelihood(
     z_middle: NDArray[np.float64],
-    z_front: NDArray[np.float64],
     z_rear: NDArray[np.float64],
-    delta_front: tuple[float, float],
     delta_rear: tuple[float, float],
-    sigma_front: float,
     sigma_rear: float,
-    front_known: int | None = None,
+    front: tuple[NDArray[np.float64], tuple[float, float], float, int] | None = None,
 ) -> NDArray[np.float64]:
     """log p(z | x) for a middle wheel at each candidate cell (paper eq. 8).
 
-    The middle wheel at (x, T(x)) puts the rear wheel at (x + Δb_x, T(x) + Δb_z)
-    and the front wheel at (x + Δf_x, T(x) + Δf_z); both should lie on the
-    profile, up to Gaussian mismatches of σ_b and σ_f.
+    The middle wheel at (x, T(x)) puts the rear wheel at (x + Δb_x, T(x) + Δb_z),
+    which should lie on the profile up to a Gaussian mismatch of σ_b; likewise
+    the front wheel at (x + Δf_x, T(x) + Δf_z), where T is known there.
 
     Args:
         z_middle: T(x) at the candidate cells, m.
-        z_front: T(x + Δf_x), m.
         z_rear: T(x + Δb_x), m.
-        delta_front, delta_rear: the measured offsets Δf and Δb, m.
-        sigma_front, sigma_rear: standard deviations of the mismatches, m.
-        front_known: the front term applies only to the first ``front_known``
-            cells (where T is known at x + Δf_x); None: to all.
+        delta_rear: the measured Δb, m.
+        sigma_rear: σ_b, m.
+        front: ``(z_front, delta_front, sigma_front, known)``: T(x + Δf_x), the
+            measured Δf, σ_f, and how many leading cells have T known at
+            x + Δf_x (the factor is 1 for the others); None leaves the front
+            factor out.
     """
     rear = (z_rear - z_middle - delta_rear[1]) / sigma_rear
-    front = (z_front - z_middle - delta_front[1]) / sigma_front
-    if front_known is not None:
-        front[max(front_known, 0) :] = 0.0
-    return -0.5 * (rear * rear + front * front)
+    log_likelihood = -0.5 * rear * rear
+    if front is not None:
+        z_front, delta_front, sigma_front, known = front
+        known = max(0, min(known, len(z_middle)))
+        residual = (z_front[:known] - z_middle[:known] - delta_front[1]) / sigma_front
+        log_likelihood[:known] -= 0.5 * residual * residual
+    return log_likelihood
 
 
 class MarkovLocalizer:

@@ -46,15 +46,21 @@ class SMACParams:
     """No-slip displacement noise per tick, plus ``sigma_motion_rel`` × displacement."""
     sigma_motion_rel: float = 0.05
     """Relative no-slip displacement noise."""
-    p_slip: float = 0.02
+    p_slip: float = 0.01
     """Probability that a tick slips (the plateau's weight).  Its mean is half the
-    commanded distance, so on ground where nothing corrects the belief (flat) the
-    estimate lags by p_slip / 2 of the distance: 0.1 measured 3.4 cm RMS, 0.02
-    0.8 cm."""
+    commanded distance, so where nothing corrects the belief (flat ground) the
+    estimate lags by p_slip / 2 of the distance driven (measured, localization
+    RMSE on the hill: 3.4 cm at 0.1, 1.5 cm at 0.02, 1.1 cm at 0.01)."""
     slip_edge: float = 0.002
     """Sigmoid edge width of the slip plateau."""
+    front_term: bool = False
+    """Use the front-wheel factor of the sensor model (paper eq. 8) where T is known.
+    Off by default: the front wheel is always at the profile's known end, so the
+    cells ahead of the estimate escape the factor that the cells behind it pay,
+    which drags the estimate forward (measured on exact synthetic data: 1.4 cm
+    localization error with it, 0.1 cm without)."""
     sigma_front: float = 0.004
-    """Height mismatch tolerated for the front wheel."""
+    """Height mismatch tolerated for the front wheel (with ``front_term``)."""
     sigma_rear: float = 0.004
     """Height mismatch tolerated for the rear wheel."""
     smoothing: int = 9
@@ -174,12 +180,14 @@ class SMACEstimator:
             front, rear = self.offsets[side]
             first = int(round((localizer.origin - profile.x0) / profile.step))
             n = localizer.n
-            known = int(math.floor((profile.end - front[0] - localizer.origin) / profile.step)) + 1
+            front_term = None
+            if p.front_term:
+                known = int(math.floor((profile.end - front[0] - localizer.origin) / p.cell)) + 1
+                front_term = (profile.heights_on_grid(first, n, front[0]), front, p.sigma_front,
+                              known)
             localizer.update(sensor_log_likelihood(
-                profile.heights_on_grid(first, n, 0.0),
-                profile.heights_on_grid(first, n, front[0]),
-                profile.heights_on_grid(first, n, rear[0]),
-                front, rear, p.sigma_front, p.sigma_rear, front_known=known))
+                profile.heights_on_grid(first, n, 0.0), profile.heights_on_grid(first, n, rear[0]),
+                rear, p.sigma_rear, front_term))
             x = localizer.map
             profile.add(*self._smoothers[side].add(x + front[0], profile.height(x) + front[1]))
 

@@ -10,7 +10,11 @@ ratios, machines are noisy):
   ``substeps`` bare physics steps (target ≤ 1.10);
 * ``real_time_factor``: simulated seconds per wall-clock second (target ≥ 15);
 * ``reset_ms``: median ``reset()`` on an unchanged course (target ≤ 5 ms);
-* ``reset_new_terrain_ms``: median ``reset()`` that swaps the course.
+* ``reset_new_terrain_ms``: median ``reset()`` that swaps the course;
+* ``smac_update_us``: median time of one SMAC estimator update (both sides:
+  kinematics, localization, profiling) per control tick over a traverse of the
+  ``step`` course, and ``smac_share_of_env_step`` (target ≤ 100 µs and ≤ 5 %);
+  ``smac_control_us``: the wheel-speed controller that follows it (both sides).
 
 The env step and the bare physics steps alternate, block by block, and the
 medians are reported.
@@ -37,7 +41,7 @@ import smac_gym  # noqa: F401  (registers the environments)
 from smac_gym.assets import urdf_path
 from smac_gym.geometry import RoverGeometry
 from smac_gym.ground import Ground
-from smac_gym.policies import UniformSpeedPolicy
+from smac_gym.policies import SMACPolicy, UniformSpeedPolicy
 from smac_gym.sim import TRACK_COLUMN_SPACING, TRACK_COLUMNS, RoverSim
 from smac_gym.terrain import COURSE_X, RESOLUTION, Terrain
 
@@ -84,12 +88,35 @@ def _time_resets(env: gym.Env, repeats: int, new_terrain: bool) -> float:
     return 1e3 * statistics.median(times)
 
 
+def _time_smac(env: gym.Env, episodes: int = 3) -> tuple[float, float]:
+    """Median µs of SMAC's estimator update and of its controller, timed inside traverses."""
+    policy = SMACPolicy(env)
+    estimator = policy.estimator
+    updates, controls = [], []
+    for seed in range(episodes):
+        observation, _ = env.reset(seed=seed)
+        policy.reset(observation)
+        while True:
+            start = time.perf_counter()
+            estimator.update(observation)
+            middle = time.perf_counter()
+            action = policy.act()
+            end = time.perf_counter()
+            updates.append(middle - start)
+            controls.append(end - middle)
+            observation, _, terminated, truncated, _ = env.step(action)
+            if terminated or truncated:
+                break
+    return 1e6 * statistics.median(updates), 1e6 * statistics.median(controls)
+
+
 def run(blocks: int = 2000, resets: int = 200) -> dict[str, Any]:
     """Measure the environment on the ``step`` course; returns the figures."""
     env = gym.make("smac_gym/RockerBogie-v0", terrain="step")
     rover = env.unwrapped
     _time_steps(env, blocks=100)  # warm up
     env_step, physics_step = _time_steps(env, blocks)
+    smac_update, smac_control = _time_smac(env)
     result = {
         "physics_steps_per_s": round(1.0 / physics_step, 1),
         "env_steps_per_s": round(1.0 / env_step, 1),
@@ -98,6 +125,9 @@ def run(blocks: int = 2000, resets: int = 200) -> dict[str, Any]:
         "real_time_factor": round(rover.dt / env_step, 2),
         "reset_ms": round(_time_resets(env, resets, new_terrain=False), 3),
         "reset_new_terrain_ms": round(_time_resets(env, resets // 4, new_terrain=True), 3),
+        "smac_update_us": round(smac_update, 1),
+        "smac_share_of_env_step": round(smac_update * 1e-6 / env_step, 4),
+        "smac_control_us": round(smac_control, 1),
         "machine": f"{platform.machine()}, {os.cpu_count()} cores, "
                    f"python {platform.python_version()}",
     }
@@ -169,7 +199,7 @@ def main(argv: list[str] | None = None) -> None:
         print(json.dumps(result))
         return
     targets = {"env_step_over_physics": "≤ 1.10", "real_time_factor": "≥ 15",
-               "reset_ms": "≤ 5"}
+               "reset_ms": "≤ 5", "smac_update_us": "≤ 100", "smac_share_of_env_step": "≤ 0.05"}
     print(f"{'figure':<26}{'value':>14}  target")
     for key, value in result.items():
         if key != "collision":

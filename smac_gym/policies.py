@@ -127,8 +127,12 @@ class SMACPolicy(_SpeedControllerPolicy):
             self.reset(observation)
         else:
             self.estimator.update(self._single(observation))
+        return self.act(), state
+
+    def act(self) -> NDArray[np.float32]:
+        """The controller's action for the current estimate (no estimator update)."""
         fronts = {side: self.estimator.front_position(side) for side in SIDES}
-        return self._action(self.estimator.profiles, fronts), state
+        return self._action(self.estimator.profiles, fronts)
 
     def estimated_profile(self, side: str) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """The profiled wheel-centre path of ``side`` in world coordinates: (x, z), m."""

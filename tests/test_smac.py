@@ -248,3 +248,17 @@ def test_smac_info_wrapper(make_env, uniform):
     assert info["smac"]["position"]["left"] == pytest.approx(info["wheel_centres"][1, 0],
                                                              abs=0.02)
     assert info["smac"]["command"].shape == (6,)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("terrain", ["hill", "smooth_step", "step"])
+def test_smac_acceptance_figures(terrain):
+    """The SMAC issue's figures at 10 seeds: profile, localization, slip against uniform."""
+    from smac_gym.evaluation import evaluate
+
+    smac = evaluate("smac", terrain, "high", episodes=10, seed=0)
+    uniform = evaluate("uniform", terrain, "high", episodes=10, seed=0)
+    assert smac["success"] == 1.0
+    assert smac["terrain_rmse_cm"] <= (2.0 if terrain == "step" else 1.0)
+    assert smac["localization_rmse_cm"] <= 2.0
+    assert smac["slip_per_meter"] <= 0.7 * uniform["slip_per_meter"]

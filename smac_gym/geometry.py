@@ -207,16 +207,6 @@ class RoverGeometry:
             link = joint.parent
         return joints[::-1]
 
-    def side_joints(self, side: str) -> tuple[str, ...]:
-        """The suspension joints that carry the wheels of ``side`` ("left"/"right")."""
-        names: dict[str, None] = {}
-        for wheel in WHEEL_ORDER:
-            if wheel.endswith(side):
-                for joint in self.chain(wheel_link(wheel)):
-                    if joint.type == "revolute":
-                        names[joint.name] = None
-        return tuple(names)
-
     # -------------------------------------------------------------- kinematics
     def wheel_position(self, wheel: str, angles: Mapping[str, float]) -> NDArray[np.float64]:
         """Wheel centre in the body frame (m), for suspension ``angles`` (rad, by joint name).

@@ -148,10 +148,6 @@ class TerrainProfile:
         dz = self._z[i + 1] - z0
         return float(z0 + dz * (u - i)), float(dz / self.step)
 
-    def heights(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Vectorised `height`."""
-        return np.array([self.height(float(v)) for v in np.ravel(x)]).reshape(np.shape(x))
-
     def heights_on_grid(self, first: int, count: int, offset: float) -> NDArray[np.float64]:
         """T at x = x0 + (first + j)·step + ``offset`` for j < ``count``, m.
 

@@ -305,11 +305,6 @@ class RoverSim:
         )
         return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3].copy()
 
-    def body_contacts_ground(self) -> bool:
-        """Whether the body (not a wheel) touches the ground."""
-        return bool(self.client.getContactPoints(bodyA=self.rover_id, bodyB=self.terrain_id,
-                                                 linkIndexA=-1))
-
     def close(self) -> None:
         """Disconnect the client."""
         if self.client is not None:

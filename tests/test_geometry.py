@@ -16,7 +16,6 @@ def test_reads_the_urdf(geometry):
     assert geometry.differential == ("left_rocker_joint", "right_rocker_joint")
     assert set(geometry.suspension_joints) == {
         "left_rocker_joint", "left_bogie_joint", "right_rocker_joint", "right_bogie_joint"}
-    assert geometry.side_joints("left") == ("left_rocker_joint", "left_bogie_joint")
     assert geometry.max_wheel_speed == pytest.approx(4.0)
     assert geometry.max_wheel_torque == pytest.approx(8.0)
     assert 0.6 <= geometry.length + 2 * geometry.wheel_radius <= 0.8

@@ -45,6 +45,21 @@ def test_offsets_from_the_observation_match_the_wheel_centres(make_env, uniform,
     assert worst < 0.002
 
 
+def test_planar_kinematics_agree_with_the_urdf_forward_kinematics(kinematics):
+    """The fast planar chains against RoverGeometry's general 3-D forward kinematics."""
+    geometry = kinematics.geometry
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        pitch = rng.uniform(-0.3, 0.3)
+        angles = rng.uniform(-0.4, 0.4, len(geometry.suspension_joints))
+        fast = kinematics.offsets(pitch, list(angles))
+        by_name = dict(zip(geometry.suspension_joints, angles, strict=True))
+        for side in SIDES:
+            front, rear = geometry.wheel_offsets(pitch, by_name, side)
+            np.testing.assert_allclose(fast[side][0], front, atol=1e-12)
+            np.testing.assert_allclose(fast[side][1], rear, atol=1e-12)
+
+
 def test_links_come_from_the_urdf(kinematics):
     link = kinematics.links["left"]
     assert link.front_middle == pytest.approx(0.30)
@@ -176,7 +191,8 @@ def test_reconstructs_a_known_profile_from_exact_measurements(make_env, kinemati
         errors.append(estimator.position("left") - x_middle)
     x, z = estimator.profiles["left"].x, estimator.profiles["left"].z
     keep = (x > 0.3) & (x < estimator.profiles["left"].end)
-    assert np.abs(z[keep] - path.heights(x[keep])).max() < 0.002
+    truth = np.array([path.height(v) for v in x[keep]])
+    assert np.abs(z[keep] - truth).max() < 0.002
     assert metrics.rmse(errors) < 0.002
 
 

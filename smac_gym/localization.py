@@ -73,33 +73,35 @@ def motion_kernel(
 def predict(belief: NDArray[np.float64], first: int, kernel: NDArray[np.float64]) -> NDArray:
     """Motion update: the belief convolved with the displacement kernel, without wrap-around.
 
-    Probability pushed past either end of the window is dropped (and the belief
-    renormalised); the window is meant to be wide enough that this is nothing.
+    ``kernel[j]`` is the probability of moving ``first + j`` cells (``first`` ≤ 0
+    and ``first + len(kernel) − 1`` ≥ 0, as `motion_kernel` makes them).
+    Probability pushed past either end of the window is dropped, so the result
+    sums to at most 1; `update` normalises.
     """
     full = np.convolve(belief, kernel)  # full[i] = Σ_j belief[i − j] · kernel[j]
-    start = -first  # full index of displacement 0 for cell 0
-    moved = np.zeros_like(belief)
-    lo, hi = max(0, -start), min(len(belief), len(full) - start)
-    moved[lo:hi] = full[lo + start : hi + start]
-    total = moved.sum()
-    return moved / total if total > 0 else belief.copy()
+    return full[-first : -first + len(belief)]
 
 
 def update(belief: NDArray[np.float64], log_likelihood: NDArray[np.float64]) -> NDArray:
-    """Measurement update: belief × likelihood, normalised in log space (log-sum-exp).
+    """Measurement update: belief × likelihood, normalised, with the likelihood in log space.
 
-    Empty cells (probability 0) enter as 1e-300, which the exponential returns
-    to 0 unless every occupied cell is ~700 nats less likely.
+    The likelihood is exponentiated relative to its maximum (log-sum-exp), so
+    it cannot overflow; if the product then underflows everywhere, the update
+    is redone fully in log space, and a measurement that contradicts every
+    occupied cell leaves the prior unchanged.
     """
-    log_posterior = np.log(np.maximum(belief, _TINY)) + log_likelihood
-    peak = log_posterior.max()
-    if not np.isfinite(peak):  # the measurement contradicts every cell: keep the prior
-        return belief.copy()
-    posterior = np.exp(log_posterior - peak)
+    peak = log_likelihood.max()
+    if not np.isfinite(peak):
+        return belief / belief.sum()
+    posterior = belief * np.exp(log_likelihood - peak)
     total = posterior.sum()
-    if not total > 0.0:
-        return belief.copy()
-    return posterior / total
+    if total > 1e-250:
+        return posterior / total
+    log_posterior = np.log(np.maximum(belief, _TINY)) + log_likelihood
+    posterior = np.exp(log_posterior - log_posterior.max())
+    posterior[belief <= 0.0] = 0.0
+    total = posterior.sum()
+    return posterior / total if total > 0.0 else belief / belief.sum()
 
 
 def sensor_log_likelihood(
@@ -177,11 +179,19 @@ class MarkovLocalizer:
             self.origin = grid_origin + cell * round((self.origin - grid_origin) / cell)
         self._offsets = cell * np.arange(self.n)
         self._kernels: dict[int, tuple[int, NDArray[np.float64]]] = {}
-        grid = self.grid
-        belief = np.exp(-0.5 * ((grid - x0) / sigma_start) ** 2)
+        self._map: float | None = None
+        belief = np.exp(-0.5 * ((self.grid - x0) / sigma_start) ** 2)
         self.belief = belief / belief.sum()
-        self._cells = np.arange(self.n)
-        self._mean = float(grid @ self.belief)
+
+    @property
+    def belief(self) -> NDArray[np.float64]:
+        """Probability of each cell (sums to 1)."""
+        return self._belief
+
+    @belief.setter
+    def belief(self, value: NDArray[np.float64]) -> None:
+        self._belief = value
+        self._map = None
 
     @property
     def grid(self) -> NDArray[np.float64]:
@@ -191,14 +201,29 @@ class MarkovLocalizer:
     @property
     def mean(self) -> float:
         """Posterior mean of x, m."""
-        return self._mean
+        return float(self.origin + self._offsets @ self._belief)
 
     @property
     def std(self) -> float:
         """Posterior standard deviation of x, m."""
         grid = self.grid
-        mean = float(grid @ self.belief)
-        return float(np.sqrt(max(((grid - mean) ** 2) @ self.belief, 0.0)))
+        mean = float(grid @ self._belief)
+        return float(np.sqrt(max(((grid - mean) ** 2) @ self._belief, 0.0)))
+
+    @property
+    def map(self) -> float:
+        """The most probable x, refined between cells by a parabola through the peak, m."""
+        if self._map is None:
+            belief = self._belief
+            i = int(belief.argmax())
+            offset = 0.0
+            if 0 < i < self.n - 1:
+                left, peak, right = belief[i - 1], belief[i], belief[i + 1]
+                curvature = left - 2.0 * peak + right
+                if curvature < 0.0:
+                    offset = 0.5 * (left - right) / curvature
+            self._map = float(self.origin + self.cell * (i + offset))
+        return self._map
 
     def predict(self, distance: float) -> None:
         """Motion update for a displacement of ``distance`` m reported by the encoder.
@@ -214,31 +239,14 @@ class MarkovLocalizer:
             cached = motion_kernel(d, self.cell, sigma, self.p_slip, self.slip_edge)
             if len(self._kernels) < 4096:
                 self._kernels[key] = cached
-        self.belief = predict(self.belief, *cached)
-        self._mean = self._posterior_mean()
+        self.belief = predict(self._belief, *cached)
 
     def update(self, log_likelihood: NDArray[np.float64]) -> None:
         """Measurement update with a log-likelihood on `grid`, then follow the estimate."""
-        self.belief = update(self.belief, log_likelihood)
-        self._mean = self._posterior_mean()
-        shift = int(round((self._mean - (self.origin + self.cell * (self.n // 2))) / self.cell))
+        self.belief = update(self._belief, log_likelihood)
+        shift = int(self._belief.argmax()) - self.n // 2
         if abs(shift) * self.cell > self.recentre_distance:
             self._shift(shift)
-
-    def _posterior_mean(self) -> float:
-        return float(self.origin + self.cell * (self._cells @ self.belief))
-
-    @property
-    def map(self) -> float:
-        """The most probable x, refined between cells by a parabola through the peak, m."""
-        i = int(np.argmax(self.belief))
-        offset = 0.0
-        if 0 < i < self.n - 1:
-            left, peak, right = self.belief[i - 1], self.belief[i], self.belief[i + 1]
-            curvature = left - 2.0 * peak + right
-            if curvature < 0.0:
-                offset = 0.5 * (left - right) / curvature
-        return float(self.origin + self.cell * (i + offset))
 
     def _shift(self, cells: int) -> None:
         moved = np.zeros_like(self.belief)
@@ -246,6 +254,5 @@ class MarkovLocalizer:
             moved[:-cells] = self.belief[cells:]
         else:
             moved[-cells:] = self.belief[:cells]
-        self.belief = moved / moved.sum()
         self.origin += cells * self.cell
-        self._mean = self._posterior_mean()
+        self.belief = moved / moved.sum()

@@ -25,7 +25,6 @@ import math
 from collections import deque
 from dataclasses import dataclass
 
-import numpy as np
 from numpy.typing import NDArray
 
 from smac_gym.geometry import SIDES, WHEEL_ORDER
@@ -117,23 +116,22 @@ class SMACEstimator:
         self.params = params or SMACParams()
         self._pitch = obs_slices["imu_pitch"].start
         self._angles = [obs_slices[name].start for name in suspension_names]
-        self._wheel_angle = obs_slices["wheel_angle"]
-        self._middle_index = [WHEEL_ORDER.index(f"middle_{side}") for side in SIDES]
-        self._carrier = np.zeros(len(SIDES))
+        self._middle_encoder = [obs_slices["wheel_angle"].start + WHEEL_ORDER.index(f"middle_{s}")
+                                for s in SIDES]
+        self._previous_encoder = [0.0] * len(SIDES)
+        self._carrier = [0.0] * len(SIDES)
         self.profiles: dict[str, TerrainProfile] = {}
         self.localizers: dict[str, MarkovLocalizer] = {}
         self.offsets: dict[str, tuple[Vec2, Vec2]] = {}
         self._zero_pitch = 0.0
-        self._zero_angles = np.zeros(len(suspension_names))
-        self._previous_wheel_angles = np.zeros(len(WHEEL_ORDER))
+        self._zero_angles = [0.0] * len(suspension_names)
 
-    def _measure(self, observation: NDArray) -> tuple[dict[str, tuple[Vec2, Vec2]], NDArray]:
+    def _measure(self, observation: NDArray) -> tuple[dict[str, tuple[Vec2, Vec2]], list[float]]:
         """Δf, Δb per side, and the pitch of each middle wheel's carrier link (rad)."""
         pitch = float(observation[self._pitch]) - self._zero_pitch
-        angles = [float(observation[i]) - z for i, z in zip(self._angles, self._zero_angles,
-                                                              strict=True)]
-        carrier = np.array([self.kinematics.carrier_pitch(pitch, angles, side, "middle")
-                            for side in SIDES])
+        angles = [float(observation[i]) - zero for i, zero in zip(self._angles, self._zero_angles,
+                                                                   strict=True)]
+        carrier = [self.kinematics.carrier_pitch(pitch, angles, side, "middle") for side in SIDES]
         return self.kinematics.offsets(pitch, angles), carrier
 
     def reset(self, observation: NDArray, body_x: float, body_z: float) -> None:
@@ -145,8 +143,8 @@ class SMACEstimator:
         """
         p = self.params
         self._zero_pitch = float(observation[self._pitch])
-        self._zero_angles = np.array([float(observation[i]) for i in self._angles])
-        self._previous_wheel_angles = observation[self._wheel_angle].astype(np.float64)
+        self._zero_angles = [float(observation[i]) for i in self._angles]
+        self._previous_encoder = [float(observation[i]) for i in self._middle_encoder]
         zeros = [0.0] * len(self._angles)
         for side in SIDES:
             mx, mz = self.kinematics.wheel_centre(0.0, zeros, side, "middle")
@@ -167,16 +165,16 @@ class SMACEstimator:
         """One tick of both sides: predict, update, extend the profile."""
         p = self.params
         self.offsets, carrier = self._measure(observation)
-        wheel_angles = observation[self._wheel_angle].astype(np.float64)
-        turned = wheel_angles - self._previous_wheel_angles
-        # the arc rolled: the encoder's turn plus the turn of the bogie it is mounted on
-        rolled = (turned[self._middle_index] + carrier - self._carrier) * self.wheel_radius
-        self._previous_wheel_angles = wheel_angles
-        self._carrier = carrier
         for k, side in enumerate(SIDES):
             profile, localizer = self.profiles[side], self.localizers[side]
-            slope = profile.slope(localizer.mean)
-            localizer.predict(float(rolled[k]) / math.sqrt(1.0 + slope * slope))
+            # the arc rolled: the encoder's turn plus the turn of the bogie it is mounted on
+            encoder = float(observation[self._middle_encoder[k]])
+            rolled = (encoder - self._previous_encoder[k] + carrier[k] - self._carrier[k]) \
+                * self.wheel_radius
+            self._previous_encoder[k] = encoder
+            self._carrier[k] = carrier[k]
+            slope = profile.slope(localizer.map)
+            localizer.predict(rolled / math.sqrt(1.0 + slope * slope))
             front, rear = self.offsets[side]
             first = int(round((localizer.origin - profile.x0) / profile.step))
             n = localizer.n

@@ -131,8 +131,8 @@ def test_a_distinctive_configuration_narrows_the_belief(kinematics):
 def test_update_keeps_the_prior_when_nothing_fits():
     belief = np.full(10, 0.1)
     np.testing.assert_allclose(update(belief, np.full(10, -np.inf)), belief)
-    moved = predict(belief, 2, np.array([1.0]))
-    assert moved[:2].sum() == 0 and moved.sum() == pytest.approx(1.0)
+    moved = predict(belief, -1, np.array([0.0, 0.0, 0.0, 1.0]))  # two cells forward
+    assert moved[:2].sum() == 0 and moved.sum() == pytest.approx(0.8)  # two cells fell off
 
 
 # ----------------------------------------------------------------- profiler

@@ -15,7 +15,11 @@ vertical origin never moves and a new course is written into it in place
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
+import sys
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -72,6 +76,24 @@ class RoverState:
     """(6,) N, summed normal force of each wheel's contacts with the ground."""
 
 
+@contextlib.contextmanager
+def _quiet_stdout() -> Iterator[None]:
+    """Silence the process's C-level standard output for the duration."""
+    try:
+        sys.stdout.flush()
+        saved = os.dup(1)
+    except (OSError, ValueError):  # no real file descriptor (some notebooks): leave it
+        yield
+        return
+    try:
+        with open(os.devnull, "w") as devnull:
+            os.dup2(devnull.fileno(), 1)
+            yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
 def _pitch(q: tuple[float, float, float, float]) -> float:
     """Pitch (rad, positive nose down) of a frame's x-axis, from its quaternion (x, y, z, w)."""
     x, y, z, w = q
@@ -100,7 +122,8 @@ class RoverSim:
     ) -> None:
         self.geometry = geometry
         self.sim_dt = sim_dt
-        self.client = BulletClient(pybullet.GUI if gui else pybullet.DIRECT)
+        with _quiet_stdout():  # PyBullet's C code prints "argv[0]=" on connect
+            self.client = BulletClient(pybullet.GUI if gui else pybullet.DIRECT)
         self.client.setGravity(0.0, 0.0, -GRAVITY)
         self.client.setPhysicsEngineParameter(
             fixedTimeStep=sim_dt, numSolverIterations=SOLVER_ITERATIONS

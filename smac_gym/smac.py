@@ -56,8 +56,8 @@ class SMACParams:
     """Use the front-wheel factor of the sensor model (paper eq. 8) where T is known.
     Off by default: the front wheel is always at the profile's known end, so the
     cells ahead of the estimate escape the factor that the cells behind it pay,
-    which drags the estimate forward (measured on exact synthetic data: 1.4 cm
-    localization error with it, 0.1 cm without)."""
+    which drags the estimate forward (exact synthetic measurements over the hill:
+    localization RMSE 1.06 cm with it, 0.14 cm without)."""
     sigma_front: float = 0.004
     """Height mismatch tolerated for the front wheel (with ``front_term``)."""
     sigma_rear: float = 0.004

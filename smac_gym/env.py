@@ -175,9 +175,10 @@ class RoverEnv(gym.Env):
 
         sizes = {"imu_roll": 1, "imu_pitch": 1, "imu_angular_velocity": 3,
                  "imu_linear_acceleration": 3}
-        self._suspension_names = [suspension_observation_name(j)
-                                  for j in self.geometry.suspension_joints]
-        sizes.update({name: 1 for name in self._suspension_names})
+        #: Observation names of the suspension angles, in ``geometry.suspension_joints`` order.
+        self.suspension_names = [suspension_observation_name(j)
+                                 for j in self.geometry.suspension_joints]
+        sizes.update({name: 1 for name in self.suspension_names})
         sizes.update({"wheel_angle": 6, "wheel_speed": 6, "previous_command": 6})
         self.obs_slices: dict[str, slice] = {}
         start = 0
@@ -284,7 +285,7 @@ class RoverEnv(gym.Env):
         return np.minimum(np.maximum(command, -1.0), 1.0)
 
     def _get_obs(self, readings: dict[str, NDArray]) -> NDArray[np.float32]:
-        readings.update(zip(self._suspension_names, readings.pop("suspension_angles"), strict=True))
+        readings.update(zip(self.suspension_names, readings.pop("suspension_angles"), strict=True))
         readings["previous_command"] = self._command
         observation = np.empty(self.observation_space.shape, dtype=np.float32)
         for name, where in self.obs_slices.items():

@@ -106,7 +106,7 @@ class SMACPolicy(_SpeedControllerPolicy):
         self.params = SMACParams(**params)
         self.estimator = SMACEstimator(
             self.kinematics, self.rover.geometry.wheel_radius,  # type: ignore[attr-defined]
-            self.rover.obs_slices, self.rover._suspension_names,  # type: ignore[attr-defined]
+            self.rover.obs_slices, self.rover.suspension_names,  # type: ignore[attr-defined]
             self.params)
 
     def reset(self, observation: NDArray) -> None:

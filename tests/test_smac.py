@@ -23,7 +23,7 @@ def kinematics():
 
 
 def _observed_angles(rover, obs):
-    return [float(obs[rover.obs_slices[name]][0]) for name in rover._suspension_names]
+    return [float(obs[rover.obs_slices[name]][0]) for name in rover.suspension_names]
 
 
 @pytest.mark.parametrize("terrain", ["hill", "step"])
@@ -171,7 +171,7 @@ def test_reconstructs_a_known_profile_from_exact_measurements(make_env, kinemati
         obs[slices["wheel_angle"]] = encoder
         return obs, xm, bogie
 
-    estimator = SMACEstimator(kinematics, radius, slices, rover._suspension_names,
+    estimator = SMACEstimator(kinematics, radius, slices, rover.suspension_names,
                               SMACParams(p_slip=0.0))
     x_front = 0.3
     obs, x_middle, bogie = observe(x_front, 0.0)

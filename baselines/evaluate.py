@@ -1,45 +1,136 @@
-"""Baseline evaluation: policies × terrains × frictions × seeds, as a table.
+"""Baseline evaluation: policies × courses × seeds; the metrics table and the paper's figures.
 
-    python baselines/evaluate.py --policies uniform smac oracle --terrains step hill --episodes 10
+    python baselines/evaluate.py                      # the paper's suite, all policies
+    python baselines/evaluate.py --terrains step hill --frictions high --episodes 10
 
-Metrics (see `smac_gym.metrics`): success rate, slip per metre, energy per
-metre, mean return, and for SMAC the terrain-profile and localization RMSE (cm);
-mean ± 95 % confidence interval over the seeds.  JSON/CSV outputs, worker
-processes and the paper's figures come with the evaluation issue.
+By default it runs the paper's suite (step, hill and smooth_step at high
+friction; step, hill and rocks on sand) for uniform speed, SMAC and the
+oracle, and writes to ``--out``: ``summary.json`` / ``.csv`` / ``.md`` (the
+table, also printed), ``run.json`` (command line, seeds, versions) and the
+figures: profiled vs true wheel paths (paper Fig. 5), wheel centres against
+time (Fig. 6), commanded vs ideal wheel speeds (Fig. 7), belief snapshots
+(Fig. 3) and slip/energy bars.  Metrics: see `smac_gym.metrics`.  The same
+``--seed`` gives the same table whatever ``--workers``.
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
+import itertools
+import json
+import os
+import platform
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from importlib import metadata
+from pathlib import Path
+from typing import Any
 
 from tqdm import tqdm
 
 import smac_gym  # noqa: F401  (registers the environments)
-from smac_gym.evaluation import POLICIES, evaluate, format_table
+from smac_gym import plots
+from smac_gym.evaluation import METRICS, PAPER_SUITE, POLICIES, Trace, evaluate, format_table
 from smac_gym.ground import GROUND_PRESETS
 from smac_gym.terrain import PRESETS
 
 
-def main(argv: list[str] | None = None) -> None:
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--policies", nargs="+", default=["uniform", "smac", "oracle"],
+    parser.add_argument("--policies", nargs="+", default=list(POLICIES),
                         help=f"policies, from: {', '.join(POLICIES)}")
-    parser.add_argument("--terrains", nargs="+", default=["step", "hill", "smooth_step"],
-                        help=f"courses, from: {', '.join(PRESETS)}")
-    parser.add_argument("--frictions", nargs="+", default=["high"],
+    parser.add_argument("--terrains", nargs="+",
+                        help=f"courses, from: {', '.join(PRESETS)} (with --frictions: every "
+                             "pair; neither: the paper's suite)")
+    parser.add_argument("--frictions", nargs="+",
                         help=f"grounds, from: {', '.join(GROUND_PRESETS)}")
-    parser.add_argument("--episodes", type=int, default=3, help="seeds per combination")
+    parser.add_argument("--episodes", type=int, default=12, help="seeds per policy and course")
     parser.add_argument("--seed", type=int, default=0, help="first seed")
+    parser.add_argument("--out", type=Path, default=Path("runs/evaluation"), help="output folder")
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1,
+                        help="worker processes (default: all cores)")
     args = parser.parse_args(argv)
-    for kind, names, valid in (("policy", args.policies, POLICIES), ("terrain", args.terrains,
-                               PRESETS), ("friction", args.frictions, GROUND_PRESETS)):
+    checks = (("policy", args.policies, POLICIES), ("terrain", args.terrains or [], PRESETS),
+              ("friction", args.frictions or [], GROUND_PRESETS))
+    for kind, names, valid in checks:
         for name in names:
             if name not in valid:
                 parser.error(f"unknown {kind} {name!r}; valid: {', '.join(valid)}")
-    combos = [(p, t, f) for t in args.terrains for f in args.frictions for p in args.policies]
-    with tqdm(total=len(combos) * args.episodes, desc="episodes") as progress:
-        rows = [evaluate(p, t, f, args.episodes, args.seed, progress) for p, t, f in combos]
+    if args.episodes < 1 or args.workers < 1:
+        parser.error("--episodes and --workers must be at least 1")
+    return args
+
+
+def courses(args: argparse.Namespace) -> list[tuple[str, str]]:
+    """The (terrain, friction) pairs to run."""
+    if args.terrains is None and args.frictions is None:
+        return list(PAPER_SUITE)
+    terrains = args.terrains or ["step", "hill", "smooth_step"]
+    return list(itertools.product(terrains, args.frictions or ["high"]))
+
+
+def write_outputs(out: Path, rows: list[dict[str, Any]], traces: dict[tuple[str, str, str], Trace],
+                  run: dict[str, Any]) -> list[Path]:
+    """Write the summary files, the run record and the figures; returns the figure paths."""
+    out.mkdir(parents=True, exist_ok=True)
+    keys = ["policy", "terrain", "friction", "episodes"] + [
+        k for m in METRICS for k in (m, f"{m}_ci95")]
+    (out / "summary.json").write_text(json.dumps([{k: r[k] for k in keys} for r in rows],
+                                                 indent=2))
+    with open(out / "summary.csv", "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=keys)
+        writer.writeheader()
+        writer.writerows({k: ("" if r[k] is None else r[k]) for k in keys} for r in rows)
+    (out / "summary.md").write_text(format_table(rows) + "\n")
+    (out / "run.json").write_text(json.dumps(run, indent=2))
+    figures = [plots.slip_energy_bars(rows, out / "slip_energy.png")]
+    smac = [t for (p, _, _), t in traces.items() if p == "smac"]
+    if smac:
+        figures.append(plots.wheel_paths(smac[:3], out / "fig5_wheel_paths.png"))
+        figures.append(plots.wheel_xz_time(smac[0], out / "fig6_wheel_xz_time.png"))
+        figures.append(plots.beliefs(smac[0], out / "fig3_belief.png"))
+    first = next(iter(traces.values()))
+    same_course = [t for t in traces.values()
+                   if (t.terrain, t.friction) == (first.terrain, first.friction)]
+    figures.append(plots.wheel_speeds(same_course, out / "fig7_wheel_speeds.png"))
+    return figures
+
+
+def main(argv: list[str] | None = None) -> None:
+    args = parse_args(argv)
+    jobs = [(p, t, f) for t, f in courses(args) for p in args.policies]
+    started = time.perf_counter()
+    results: dict[tuple[str, str, str], tuple[dict[str, Any], Trace | None]] = {}
+    with tqdm(total=len(jobs) * args.episodes, desc="episodes", unit="ep") as progress:
+        if args.workers == 1:
+            for job in jobs:
+                results[job] = evaluate(*job, args.episodes, args.seed, trace=True)
+                progress.update(args.episodes)
+        else:
+            with ProcessPoolExecutor(max_workers=min(args.workers, len(jobs))) as pool:
+                futures = {pool.submit(evaluate, *job, args.episodes, args.seed, True): job
+                           for job in jobs}
+                for future in as_completed(futures):
+                    results[futures[future]] = future.result()
+                    progress.update(args.episodes)
+    rows = [results[job][0] for job in jobs]
+    traces = {job: results[job][1] for job in jobs if results[job][1] is not None}
+    run = {
+        "command": [sys.executable, *sys.argv] if argv is None else ["evaluate.py", *argv],
+        "seeds": [args.seed, args.seed + args.episodes - 1],
+        "wall_time_s": round(time.perf_counter() - started, 1),
+        "workers": args.workers,
+        "versions": {name: metadata.version(name) for name in
+                     ("smac_gym", "gymnasium", "pybullet", "numpy", "matplotlib")},
+        "python": platform.python_version(),
+        "machine": f"{platform.machine()}, {os.cpu_count()} cores",
+    }
+    figures = write_outputs(args.out, rows, traces, run)
     print("\n" + format_table(rows))
+    print(f"\nwrote {args.out}/summary.json, summary.csv, summary.md, run.json and "
+          f"{len(figures)} figures ({run['wall_time_s']} s)")
 
 
 if __name__ == "__main__":

@@ -9,7 +9,10 @@ Definitions (per episode):
   (`Terrain.wheel_centre_path`), over the stretch the front wheel profiled
   (from its start position to the end of the profile), both sides pooled, m;
 * localization RMSE: the middle wheels' estimated x against the true one, over
-  every step, both sides pooled, m.
+  every step, both sides pooled, m;
+* time to goal: simulated seconds until the goal line (successful episodes);
+* peak wheel torque and peak normal force: the largest |τ| (N·m, mean over a
+  control step) and contact normal force (N) of any wheel: damage proxies.
 """
 
 from __future__ import annotations
@@ -30,6 +33,21 @@ def slip_per_meter(infos: Sequence[dict[str, Any]], dt: float) -> float:
 def energy_per_meter(infos: Sequence[dict[str, Any]]) -> float:
     """Motor energy over the episode, J per metre travelled."""
     return sum(info["energy"] for info in infos) / max(infos[-1]["distance_travelled"], 1e-9)
+
+
+def time_to_goal(infos: Sequence[dict[str, Any]], dt: float) -> float:
+    """Seconds to the goal line, or NaN if the episode did not reach it."""
+    return len(infos) * dt if infos[-1]["is_success"] else float("nan")
+
+
+def peak_wheel_torque(infos: Sequence[dict[str, Any]]) -> float:
+    """Largest |wheel torque| of the episode, N·m."""
+    return float(max(np.abs(info["wheel_torque"]).max() for info in infos))
+
+
+def peak_normal_force(infos: Sequence[dict[str, Any]]) -> float:
+    """Largest wheel contact normal force of the episode, N."""
+    return float(max(info["contact_normal_force"].max() for info in infos))
 
 
 def profile_rmse(

@@ -33,9 +33,21 @@ def test_ci95_uses_student_t():
     assert metrics.ci95(values) == pytest.approx(4.303 * 1.0 / np.sqrt(3))
 
 
+def test_time_to_goal_and_peaks():
+    infos = [{"is_success": False, "wheel_torque": np.array([1.0, -3.0, 0, 0, 0, 0]),
+              "contact_normal_force": np.array([20.0, 30, 0, 0, 0, 0])},
+             {"is_success": True, "wheel_torque": np.zeros(6),
+              "contact_normal_force": np.array([50.0, 0, 0, 0, 0, 0])}]
+    assert metrics.time_to_goal(infos, dt=0.05) == pytest.approx(0.1)
+    assert np.isnan(metrics.time_to_goal(infos[:1], dt=0.05))
+    assert metrics.peak_wheel_torque(infos) == 3.0
+    assert metrics.peak_normal_force(infos) == 50.0
+
+
 def test_evaluate_row_and_table():
-    row = evaluate("uniform", "flat", "high", episodes=1, seed=0)
-    assert row["success"] == 1.0 and row["slip_per_meter"] < 0.02
-    assert np.isnan(row["terrain_rmse_cm"])
+    row, trace = evaluate("uniform", "flat", "high", episodes=1, seed=0, trace=True)
+    assert row["success_rate"] == 1.0 and row["slip_per_meter"] < 0.02
+    assert row["terrain_rmse_cm"] is None and row["time_to_goal"] > 5
+    assert len(trace.commands) == len(trace.true_centres) > 100
     table = format_table([row])
     assert "| uniform | flat | high | 100% |" in table and "—" in table

@@ -272,9 +272,9 @@ def test_smac_acceptance_figures(terrain):
     """The SMAC issue's figures at 10 seeds: profile, localization, slip against uniform."""
     from smac_gym.evaluation import evaluate
 
-    smac = evaluate("smac", terrain, "high", episodes=10, seed=0)
-    uniform = evaluate("uniform", terrain, "high", episodes=10, seed=0)
-    assert smac["success"] == 1.0
+    smac, _ = evaluate("smac", terrain, "high", episodes=10, seed=0)
+    uniform, _ = evaluate("uniform", terrain, "high", episodes=10, seed=0)
+    assert smac["success_rate"] == 1.0
     assert smac["terrain_rmse_cm"] <= (2.0 if terrain == "step" else 1.0)
     assert smac["localization_rmse_cm"] <= 2.0
     assert smac["slip_per_meter"] <= 0.7 * uniform["slip_per_meter"]

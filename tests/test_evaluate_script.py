@@ -1,0 +1,54 @@
+"""baselines/evaluate.py, headless, on a tiny configuration."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+SCRIPT = Path(__file__).resolve().parents[1] / "baselines" / "evaluate.py"
+KEYS = {"policy", "terrain", "friction", "episodes", "success_rate", "slip_per_meter",
+        "slip_per_meter_ci95", "energy_per_meter", "time_to_goal", "mean_reward",
+        "terrain_rmse_cm", "localization_rmse_cm"}
+
+
+def run(*args):
+    return subprocess.run([sys.executable, str(SCRIPT), *args], capture_output=True, text=True,
+                          env={**os.environ, "MPLBACKEND": "Agg"}, timeout=300)
+
+
+def test_tiny_run_writes_every_output(tmp_path):
+    out = tmp_path / "eval"
+    result = run("--policies", "uniform", "smac", "--terrains", "step", "--frictions", "high",
+                 "--episodes", "2", "--workers", "2", "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    assert "| smac | step | high |" in result.stdout
+    rows = json.loads((out / "summary.json").read_text())
+    assert [(r["policy"], r["terrain"], r["friction"]) for r in rows] == [
+        ("uniform", "step", "high"), ("smac", "step", "high")]
+    for row in rows:
+        assert KEYS <= set(row)
+    assert rows[0]["terrain_rmse_cm"] is None and rows[1]["terrain_rmse_cm"] > 0
+    header = (out / "summary.csv").read_text().splitlines()[0].split(",")
+    assert KEYS <= set(header)
+    assert (out / "summary.md").read_text().startswith("| policy |")
+    record = json.loads((out / "run.json").read_text())
+    assert "--episodes" in record["command"] and "pybullet" in record["versions"]
+    for name in ("slip_energy.png", "fig5_wheel_paths.png", "fig6_wheel_xz_time.png",
+                 "fig7_wheel_speeds.png", "fig3_belief.png"):
+        assert (out / name).stat().st_size > 10_000, name
+    # same seed, one worker: the same table
+    again = run("--policies", "uniform", "smac", "--terrains", "step", "--frictions", "high",
+                "--episodes", "2", "--workers", "1", "--out", str(tmp_path / "again"))
+    assert again.returncode == 0, again.stderr
+    assert (tmp_path / "again" / "summary.md").read_text() == (out / "summary.md").read_text()
+
+
+@pytest.mark.parametrize("args, message", [(["--policies", "ppo"], "unknown policy"),
+                                           (["--terrains", "moon"], "unknown terrain"),
+                                           (["--frictions", "ice"], "unknown friction")])
+def test_bad_names_are_refused(args, message):
+    result = run(*args)
+    assert result.returncode == 2 and message in result.stderr

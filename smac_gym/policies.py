@@ -56,8 +56,9 @@ class UniformSpeedPolicy:
 class _SpeedControllerPolicy:
     """Shared part of SMAC and the oracle: the per-side controller turned into an action."""
 
-    def __init__(self, env: gym.Env, speed: float | None) -> None:
+    def __init__(self, env: gym.Env, speed: float | None, deadband: float = 0.0) -> None:
         self.env = env
+        self.deadband = deadband
         self.rover = rover = env.unwrapped
         self.speed = rover.target_speed if speed is None else speed  # type: ignore[attr-defined]
         self.kinematics = PlanarKinematics(rover.geometry)  # type: ignore[attr-defined]
@@ -72,6 +73,10 @@ class _SpeedControllerPolicy:
         for k, side in enumerate(SIDES):
             omega[3 * k : 3 * k + 3] = self.controller.wheel_speeds(
                 profiles[side], fronts[side], side, self.speed, self.rover.dt)
+        if self.deadband > 0:  # deviations from the nominal speed shrink by the dead-band
+            nominal = self.speed / self.rover.geometry.wheel_radius  # type: ignore[attr-defined]
+            deviation = omega - nominal
+            omega = nominal + np.sign(deviation) * np.maximum(np.abs(deviation) - self.deadband, 0)
         self.last_command = omega
         return (omega / self.rover.max_wheel_speed).astype(np.float32)
 
@@ -99,10 +104,17 @@ class SMACPolicy(_SpeedControllerPolicy):
         env: the environment (or a wrapper of it).
         speed: desired front-wheel speed along the path, m/s (default: the
             environment's target speed).
+        deadband: rad/s; each wheel's deviation from the nominal speed shrinks by
+            this much (ours, not the paper's).  Sensor noise reaches the commands
+            through the profile's slopes as deviations of a few hundredths of a
+            rad/s, and the stiff velocity servos fight over them: measured on flat
+            ground, 9.3 J/m without the dead-band, 3.6 J/m (uniform's 3.5) with
+            0.05 rad/s.
     """
 
-    def __init__(self, env: gym.Env, speed: float | None = None, **params: float) -> None:
-        super().__init__(env, speed)
+    def __init__(self, env: gym.Env, speed: float | None = None, deadband: float = 0.05,
+                 **params: float) -> None:
+        super().__init__(env, speed, deadband)
         self.params = SMACParams(**params)
         self.estimator = SMACEstimator(
             self.kinematics, self.rover.geometry.wheel_radius,  # type: ignore[attr-defined]

@@ -21,8 +21,9 @@ from numpy.typing import ArrayLike, NDArray
 
 #: Over how much of the path's end the extrapolation slope is measured, m.
 SLOPE_BASE = 0.02
-#: How far past the known end the buffer holds the extrapolation, m.
-LOOK_AHEAD = 2.0
+#: How far past the known end the buffer holds the extrapolation, m (more than the
+#: localization window reaches past the front wheel).
+LOOK_AHEAD = 1.0
 
 
 class TerrainProfile:
@@ -162,4 +163,8 @@ class TerrainProfile:
         if lo < 0 or lo + count + 1 > self._n + self._tail + 2:
             raise ValueError("cells outside the profile's buffer")
         z = self._z
+        if weight == 0.0:  # on the grid: the heights themselves (a read-only view)
+            view = z[lo : lo + count]
+            view.flags.writeable = False
+            return view
         return z[lo : lo + count] * (1.0 - weight) + z[lo + 1 : lo + count + 1] * weight

@@ -210,7 +210,8 @@ class RoverSim:
         carriers = [g.joints[wheel_joint(w)].parent for w in WHEEL_ORDER]
         self._carrier_links = sorted({self.link_index[c] for c in carriers if c != g.base_link})
         self._carrier_of_wheel = [self._carrier_links.index(self.link_index[c])
-                                  if c != g.base_link else -1 for c in carriers]
+                                  if c != g.base_link else -1 for c in carriers]  # -1: body
+        self._state_links = self._wheel_links + self._carrier_links  # one look-up for both
         for link in self._wheel_links:
             self.client.changeDynamics(rover, link, lateralFriction=WHEEL_FRICTION)
         for name, index in zip(g.suspension_joints, self._suspension, strict=True):
@@ -288,9 +289,10 @@ class RoverSim:
         suspension = self._joint_states(rover, self._suspension)
         wheels = self._joint_states(rover, self._wheels)
         # forward kinematics recomputed: the cached link poses lag one physics step
-        centres = self._link_states(rover, self._wheel_links, computeForwardKinematics=True)
-        carriers = self._link_states(rover, self._carrier_links, computeForwardKinematics=True)
-        pitches = [_pitch(c[5]) for c in carriers] + [_pitch(orientation)]  # [-1]: the body
+        # (the wheels' centres, then their carriers' orientations)
+        links = self._link_states(rover, self._state_links, computeForwardKinematics=True)
+        centres = links[: len(self._wheel_links)]
+        pitches = [_pitch(c[5]) for c in links[len(self._wheel_links) :]] + [_pitch(orientation)]
         forces = np.zeros(len(WHEEL_ORDER))
         for contact in self._contact_points(rover, self.terrain_id):
             wheel = self._wheel_of_link.get(contact[3])

@@ -49,7 +49,7 @@ class SMACParams:
     """Probability that a tick slips (the plateau's weight).  Its mean is half the
     commanded distance, so where nothing corrects the belief (flat ground) the
     estimate lags by p_slip / 2 of the distance driven (measured, localization
-    RMSE on the hill: 3.4 cm at 0.1, 1.5 cm at 0.02, 1.1 cm at 0.01)."""
+    RMSE on the hill, seeds 0–4: 4.0 cm at 0.1, 0.87 cm at 0.02, 0.52 cm at 0.01)."""
     slip_edge: float = 0.002
     """Sigmoid edge width of the slip plateau."""
     front_term: bool = False

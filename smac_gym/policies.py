@@ -108,7 +108,7 @@ class SMACPolicy(_SpeedControllerPolicy):
             this much (ours, not the paper's).  Sensor noise reaches the commands
             through the profile's slopes as deviations of a few hundredths of a
             rad/s, and the stiff velocity servos fight over them: measured on flat
-            ground, 9.3 J/m without the dead-band, 3.6 J/m (uniform's 3.5) with
+            ground, 9.6 J/m without the dead-band, 3.6 J/m (uniform's 3.5) with
             0.05 rad/s.
     """
 

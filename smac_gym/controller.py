@@ -80,6 +80,10 @@ class WheelSpeedController:
         # the last placement of each side: the next tick's starting guess
         self._previous: dict[str, tuple[float, float, float]] = {}
 
+    def reset(self) -> None:
+        """Forget the last placements (a new episode: nothing carries over)."""
+        self._previous.clear()
+
     def place(
         self, profile: TerrainProfile, x_front: float, side: str,
         guess: tuple[float, float] | None = None,

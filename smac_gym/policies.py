@@ -124,6 +124,7 @@ class SMACPolicy(_SpeedControllerPolicy):
     def reset(self, observation: NDArray) -> None:
         """Start a new episode from its first observation."""
         self._episode = self.rover.start_pose  # type: ignore[attr-defined]
+        self.controller.reset()
         x, _, z = self.rover.start_pose["position"]  # type: ignore[attr-defined]
         self.estimator.reset(self._single(observation), float(x), float(z))
 
@@ -192,7 +193,9 @@ class OracleSpeedPolicy(_SpeedControllerPolicy):
                                                                                         side))
                           for side in SIDES}
             self._terrain = terrain
-        self._episode = self.rover.start_pose  # type: ignore[attr-defined]
+        if self._new_episode(episode_start):
+            self._episode = self.rover.start_pose  # type: ignore[attr-defined]
+            self.controller.reset()
         centres = self.rover.sim.state().wheel_centres  # type: ignore[attr-defined]
         fronts = {side: float(centres[k, 0]) for side, k in zip(SIDES, self._front, strict=True)}
         return self._action(self.paths, fronts), state

@@ -100,7 +100,9 @@ class RoverEnv(gym.Env):
     ## Info
     At every step, per-wheel arrays in `WHEEL_ORDER`: ``slip_velocity`` (m/s,
     rim speed ω·r minus the speed of the wheel centre along its path, averaged
-    over the control step), ``slip_ratio``, ``wheel_speed`` (rad/s, true),
+    over the control step; ω is the wheel's turn rate relative to the ground,
+    the motor's plus that of the bogie or rocker it is mounted on),
+    ``slip_ratio``, ``wheel_speed`` (rad/s, true motor speed),
     ``wheel_speed_command`` (rad/s), ``wheel_torque`` (N·m, mean over the step),
     ``wheel_power`` (W, mean τ·ω), ``contact_normal_force`` (N, at the end of the
     step), ``wheel_centres`` (6, 3) m; and ``base_position`` (3,) m,

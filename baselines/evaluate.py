@@ -32,13 +32,23 @@ from tqdm import tqdm
 
 import smac_gym  # noqa: F401  (registers the environments)
 from smac_gym import plots
-from smac_gym.evaluation import METRICS, PAPER_SUITE, POLICIES, Trace, evaluate, format_table
+from smac_gym.evaluation import (
+    METRICS,
+    PAPER_SUITE,
+    POLICIES,
+    ROVERS,
+    Trace,
+    evaluate,
+    format_table,
+)
 from smac_gym.ground import GROUND_PRESETS
 from smac_gym.terrain import PRESETS
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--rovers", nargs="+", default=["rocker_bogie"],
+                        help=f"rovers, from: {', '.join(ROVERS)}")
     parser.add_argument("--policies", nargs="+", default=list(POLICIES),
                         help=f"policies, from: {', '.join(POLICIES)}")
     parser.add_argument("--terrains", nargs="+",
@@ -52,7 +62,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1,
                         help="worker processes (default: all cores)")
     args = parser.parse_args(argv)
-    checks = (("policy", args.policies, POLICIES), ("terrain", args.terrains or [], PRESETS),
+    checks = (("rover", args.rovers, ROVERS), ("policy", args.policies, POLICIES),
+              ("terrain", args.terrains or [], PRESETS),
               ("friction", args.frictions or [], GROUND_PRESETS))
     for kind, names, valid in checks:
         for name in names:
@@ -71,11 +82,11 @@ def courses(args: argparse.Namespace) -> list[tuple[str, str]]:
     return list(itertools.product(terrains, args.frictions or ["high"]))
 
 
-def write_outputs(out: Path, rows: list[dict[str, Any]], traces: dict[tuple[str, str, str], Trace],
+def write_outputs(out: Path, rows: list[dict[str, Any]], traces: dict[tuple, Trace],
                   run: dict[str, Any]) -> list[Path]:
     """Write the summary files, the run record and the figures; returns the figure paths."""
     out.mkdir(parents=True, exist_ok=True)
-    keys = ["policy", "terrain", "friction", "episodes"] + [
+    keys = ["rover", "policy", "terrain", "friction", "episodes"] + [
         k for m in METRICS for k in (m, f"{m}_ci95")]
     (out / "summary.json").write_text(json.dumps([{k: r[k] for k in keys} for r in rows],
                                                  indent=2))
@@ -86,7 +97,7 @@ def write_outputs(out: Path, rows: list[dict[str, Any]], traces: dict[tuple[str,
     (out / "summary.md").write_text(format_table(rows) + "\n")
     (out / "run.json").write_text(json.dumps(run, indent=2))
     figures = [plots.slip_energy_bars(rows, out / "slip_energy.png")]
-    smac = [t for (p, _, _), t in traces.items() if p == "smac"]
+    smac = [t for (p, *_), t in traces.items() if p == "smac"]
     if smac:
         figures.append(plots.wheel_paths(smac[:3], out / "fig5_wheel_paths.png"))
         figures.append(plots.wheel_xz_time(smac[0], out / "fig6_wheel_xz_time.png"))
@@ -98,20 +109,25 @@ def write_outputs(out: Path, rows: list[dict[str, Any]], traces: dict[tuple[str,
     return figures
 
 
+def _run(job: tuple[str, str, str, str], args: argparse.Namespace
+         ) -> tuple[dict[str, Any], Trace | None]:
+    policy, terrain, friction, rover = job
+    return evaluate(policy, terrain, friction, args.episodes, args.seed, trace=True, rover=rover)
+
+
 def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
-    jobs = [(p, t, f) for t, f in courses(args) for p in args.policies]
+    jobs = [(p, t, f, r) for r in args.rovers for t, f in courses(args) for p in args.policies]
     started = time.perf_counter()
-    results: dict[tuple[str, str, str], tuple[dict[str, Any], Trace | None]] = {}
+    results: dict[tuple[str, str, str, str], tuple[dict[str, Any], Trace | None]] = {}
     with tqdm(total=len(jobs) * args.episodes, desc="episodes", unit="ep") as progress:
         if args.workers == 1:
             for job in jobs:
-                results[job] = evaluate(*job, args.episodes, args.seed, trace=True)
+                results[job] = _run(job, args)
                 progress.update(args.episodes)
         else:
             with ProcessPoolExecutor(max_workers=min(args.workers, len(jobs))) as pool:
-                futures = {pool.submit(evaluate, *job, args.episodes, args.seed, True): job
-                           for job in jobs}
+                futures = {pool.submit(_run, job, args): job for job in jobs}
                 for future in as_completed(futures):
                     results[futures[future]] = future.result()
                     progress.update(args.episodes)

@@ -25,6 +25,12 @@ register(
     max_episode_steps=MAX_EPISODE_STEPS,
     kwargs={"rover": "rocker_bogie"},
 )
+register(
+    id="smac_gym/Crab-v0",
+    entry_point="smac_gym.env:RoverEnv",
+    max_episode_steps=MAX_EPISODE_STEPS,
+    kwargs={"rover": "crab"},
+)
 
 __all__ = [
     "GROUND_PRESETS",

@@ -24,6 +24,8 @@ from smac_gym.geometry import SIDES, WHEEL_ORDER
 from smac_gym.policies import OracleSpeedPolicy, SMACPolicy, UniformSpeedPolicy
 
 POLICIES = {"uniform": UniformSpeedPolicy, "smac": SMACPolicy, "oracle": OracleSpeedPolicy}
+#: Rover names of the evaluation and their environment ids.
+ROVERS = {"rocker_bogie": "smac_gym/RockerBogie-v0", "crab": "smac_gym/Crab-v0"}
 #: The paper's suite: its indoor obstacles at high friction, and the sand pool.
 PAPER_SUITE: tuple[tuple[str, str], ...] = (
     ("step", "high"), ("hill", "high"), ("smooth_step", "high"),
@@ -143,22 +145,22 @@ def _ci(values: list[float]) -> float | None:
 
 def evaluate(
     policy_name: str, terrain: str, friction: str, episodes: int, seed: int = 0,
-    trace: bool = False,
+    trace: bool = False, rover: str = "rocker_bogie",
 ) -> tuple[dict[str, Any], Trace | None]:
-    """One policy on one course over seeds ``seed … seed + episodes − 1``.
+    """One policy on one course, with one rover, over seeds ``seed … seed + episodes − 1``.
 
     Returns the summary row (each metric's mean over the episodes where it
     applies, and its 95 % CI as ``<metric>_ci95``; ``None`` where it never
     applies) and, with ``trace``, the trace of the first episode.
     """
-    env = gym.make("smac_gym/RockerBogie-v0", terrain=terrain, friction=friction)
+    env = gym.make(ROVERS[rover], terrain=terrain, friction=friction)
     policy = POLICIES[policy_name](env)
     recorded = Trace(policy_name, terrain, friction, env.unwrapped.dt) if trace else None
     results = [run_episode(env, policy, seed + k, recorded if k == 0 else None)
                for k in range(episodes)]
     env.close()
-    row: dict[str, Any] = {"policy": policy_name, "terrain": terrain, "friction": friction,
-                           "episodes": episodes}
+    row: dict[str, Any] = {"rover": rover, "policy": policy_name, "terrain": terrain,
+                           "friction": friction, "episodes": episodes}
     for key in METRICS:
         values = [r[key] for r in results]
         row[key] = _mean(values)
@@ -172,13 +174,16 @@ def format_table(rows: list[dict[str, Any]]) -> str:
                ("time_to_goal", "time to goal (s)", 1), ("mean_reward", "return", 1),
                ("terrain_rmse_cm", "terrain RMSE (cm)", 2),
                ("localization_rmse_cm", "localization RMSE (cm)", 2)]
-    header = "| policy | terrain | friction | success | " + " | ".join(c[1] for c in columns)
-    lines = [header + " |", "|---" * (4 + len(columns)) + "|"]
+    rovers = len({row["rover"] for row in rows}) > 1
+    header = ("| rover " if rovers else "") + "| policy | terrain | friction | success | " + \
+        " | ".join(c[1] for c in columns)
+    lines = [header + " |", "|---" * (4 + rovers + len(columns)) + "|"]
     for row in rows:
         cells = []
         for key, _, digits in columns:
             mean, ci = row[key], row[f"{key}_ci95"]
             cells.append("—" if mean is None else f"{mean:.{digits}f} ± {ci:.{digits}f}")
-        lines.append(f"| {row['policy']} | {row['terrain']} | {row['friction']} | "
+        lines.append((f"| {row['rover']} " if rovers else "") +
+                     f"| {row['policy']} | {row['terrain']} | {row['friction']} | "
                      f"{row['success_rate']:.0%} | " + " | ".join(cells) + " |")
     return "\n".join(lines)

@@ -8,11 +8,10 @@ The SMAC method (paper eqs. 3–4, generalised) needs, per side, the world-align
 and, for the controller, the rigid distances between the wheels.  Every length
 comes from the URDF through `RoverGeometry`; nothing is re-typed here.
 
-`PlanarKinematics` serves every suspension whose passive joints all turn about
-the lateral axis (±y), such as the rocker-bogie: each wheel centre is a planar
-chain of joint origins rotated by the accumulated angle β + Σ q.  Another
-suspension (a rear bogie that rolls about x, say) adds its own class with the
-same two members: ``offsets`` and ``links``.
+`PlanarKinematics` serves the rocker-bogie (every passive joint about the lateral
+axis ±y: planar chains) and the CRAB (whose rear bogie rolls about x).  A
+suspension it cannot describe adds its own class with the members of
+`SuspensionKinematics`.
 """
 
 from __future__ import annotations
@@ -74,19 +73,26 @@ def rotate(x: float, z: float, angle: float) -> Vec2:
 
 
 class PlanarKinematics:
-    """Kinematics of a suspension whose passive joints all turn about ±y.
+    """Kinematics of a suspension whose passive joints turn about ±y, or about ±x.
+
+    Chains of joints about ±y (rocker, bogie) are planar: each wheel centre is the
+    sum of the joint origins rotated by the accumulated angle β + Σ q, in plain
+    Python.  A wheel below a joint about ±x (the CRAB's rolling rear bogie) takes
+    `RoverGeometry.wheel_position`'s 3-D forward kinematics, which gives the
+    ±(w/2)·sin θ height change of each side, before the pitch rotation.
 
     Args:
         geometry: the rover geometry (its URDF).
 
     Raises:
         ValueError: a passive joint turns about another axis, or a joint origin
-            carries a rotation (this class handles planar chains only).
+            carries a rotation.
     """
 
     def __init__(self, geometry: RoverGeometry) -> None:
         self.geometry = geometry
         index = {name: k for k, name in enumerate(geometry.suspension_joints)}
+        self._rolling: set[tuple[str, str]] = set()  # wheels below a joint about ±x
         # chain[side][position]: list of (origin x, origin z, joint index or -1, axis sign)
         self._chains: dict[str, dict[str, list[tuple[float, float, int, float]]]] = {}
         for side in SIDES:
@@ -98,7 +104,9 @@ class PlanarKinematics:
                         raise ValueError(f"joint {joint.name!r} has a rotated origin")
                     moving = joint.type == "revolute"
                     if moving and abs(abs(joint.axis[1]) - 1.0) > 1e-9:
-                        raise ValueError(f"joint {joint.name!r} does not turn about ±y")
+                        if abs(abs(joint.axis[0]) - 1.0) > 1e-9:
+                            raise ValueError(f"joint {joint.name!r} turns about neither ±y nor ±x")
+                        self._rolling.add((side, position))
                     links.append((float(joint.origin_xyz[0]), float(joint.origin_xyz[2]),
                                   index[joint.name] if moving else -1,
                                   float(np.sign(joint.axis[1]))))
@@ -107,6 +115,11 @@ class PlanarKinematics:
 
     def wheel_centre(self, pitch: float, angles: Sequence[float], side: str, position: str) -> Vec2:
         """World-aligned (x, z) of a wheel centre relative to the body origin, m."""
+        if (side, position) in self._rolling:  # 3-D chain: the roll moves the wheel up or down
+            names = self.geometry.suspension_joints
+            centre = self.geometry.wheel_position(f"{position}_{side}", dict(zip(names, angles,
+                                                                                  strict=True)))
+            return rotate(float(centre[0]), float(centre[2]), pitch)
         x = z = 0.0
         angle = pitch
         for ox, oz, joint, sign in self._chains[side][position]:
@@ -119,7 +132,8 @@ class PlanarKinematics:
 
     def carrier_pitch(self, pitch: float, angles: Sequence[float], side: str, position: str
                       ) -> float:
-        """Pitch (rad, positive nose down) of the link a wheel turns on: β + Σ q."""
+        """Pitch (rad, positive nose down) of the link a wheel turns on: β + Σ q over the
+        joints about ±y (a roll about x leaves the pitch unchanged, to first order)."""
         angle = pitch
         for _, _, joint, sign in self._chains[side][position]:
             if joint >= 0:

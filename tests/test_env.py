@@ -10,7 +10,7 @@ from tests.conftest import ENV_IDS, rollout
 
 
 def test_registered():
-    assert "smac_gym/RockerBogie-v0" in ENV_IDS
+    assert {"smac_gym/RockerBogie-v0", "smac_gym/Crab-v0"} <= set(ENV_IDS)
     assert gym.spec("smac_gym/RockerBogie-v0").max_episode_steps == MAX_EPISODE_STEPS
 
 
@@ -36,9 +36,10 @@ def _random_rollout(env, seed, steps=60):
     return np.concatenate([np.ravel(t) for t in trace])
 
 
-def test_same_seed_same_rollout(make_env):
-    a = _random_rollout(make_env(terrain="random"), seed=7)
-    b = _random_rollout(make_env(terrain="random"), seed=7)
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_same_seed_same_rollout(make_env, env_id):
+    a = _random_rollout(make_env(env_id, terrain="random"), seed=7)
+    b = _random_rollout(make_env(env_id, terrain="random"), seed=7)
     np.testing.assert_array_equal(a, b)
 
 

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 SCRIPT = Path(__file__).resolve().parents[1] / "baselines" / "evaluate.py"
-KEYS = {"policy", "terrain", "friction", "episodes", "success_rate", "slip_per_meter",
+KEYS = {"rover", "policy", "terrain", "friction", "episodes", "success_rate", "slip_per_meter",
         "slip_per_meter_ci95", "energy_per_meter", "time_to_goal", "mean_reward",
         "terrain_rmse_cm", "localization_rmse_cm"}
 

@@ -26,9 +26,11 @@ def _observed_angles(rover, obs):
     return [float(obs[rover.obs_slices[name]][0]) for name in rover.suspension_names]
 
 
-@pytest.mark.parametrize("terrain", ["hill", "step"])
-def test_offsets_from_the_observation_match_the_wheel_centres(make_env, uniform, terrain):
-    env = make_env(terrain=terrain, sensor_noise=0.0)
+@pytest.mark.parametrize("env_id", ["smac_gym/RockerBogie-v0", "smac_gym/Crab-v0"])
+@pytest.mark.parametrize("terrain", ["hill", "step", "rocks"])
+def test_offsets_from_the_observation_match_the_wheel_centres(make_env, uniform, terrain, env_id):
+    """Within 2 mm; on the rocks the planar view neglects the roll the sides differ by."""
+    env = make_env(env_id, terrain=terrain, sensor_noise=0.0)
     rover = env.unwrapped
     kinematics = PlanarKinematics(rover.geometry)
     worst = 0.0
@@ -45,9 +47,11 @@ def test_offsets_from_the_observation_match_the_wheel_centres(make_env, uniform,
     assert worst < 0.002
 
 
-def test_planar_kinematics_agree_with_the_urdf_forward_kinematics(kinematics):
+@pytest.mark.parametrize("rover", ["rocker_bogie", "crab"])
+def test_planar_kinematics_agree_with_the_urdf_forward_kinematics(rover):
     """The fast planar chains against RoverGeometry's general 3-D forward kinematics."""
-    geometry = kinematics.geometry
+    geometry = RoverGeometry.from_urdf(urdf_path(rover))
+    kinematics = PlanarKinematics(geometry)
     rng = np.random.default_rng(0)
     for _ in range(20):
         pitch = rng.uniform(-0.3, 0.3)
@@ -237,8 +241,9 @@ def test_smac_reads_only_the_observation(make_env):
         obs, *_ = env.step(action)
 
 
-def test_smac_and_oracle_beat_uniform_on_the_hill(make_env, uniform):
-    env = make_env(terrain="hill")
+@pytest.mark.parametrize("env_id", ["smac_gym/RockerBogie-v0", "smac_gym/Crab-v0"])
+def test_smac_and_oracle_beat_uniform_on_the_hill(make_env, uniform, env_id):
+    env = make_env(env_id, terrain="hill")
     rover = env.unwrapped
     smac = SMACPolicy(env)
     uniform_slip = slip_per_meter(rollout(env, uniform(env), seed=0), rover.dt)
@@ -267,13 +272,14 @@ def test_smac_info_wrapper(make_env, uniform):
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("rover", ["rocker_bogie", "crab"])
 @pytest.mark.parametrize("terrain", ["hill", "smooth_step", "step"])
-def test_smac_acceptance_figures(terrain):
+def test_smac_acceptance_figures(terrain, rover):
     """The SMAC issue's figures at 10 seeds: profile, localization, slip against uniform."""
     from smac_gym.evaluation import evaluate
 
-    smac, _ = evaluate("smac", terrain, "high", episodes=10, seed=0)
-    uniform, _ = evaluate("uniform", terrain, "high", episodes=10, seed=0)
+    smac, _ = evaluate("smac", terrain, "high", episodes=10, seed=0, rover=rover)
+    uniform, _ = evaluate("uniform", terrain, "high", episodes=10, seed=0, rover=rover)
     assert smac["success_rate"] == 1.0
     assert smac["terrain_rmse_cm"] <= (2.0 if terrain == "step" else 1.0)
     assert smac["localization_rmse_cm"] <= 2.0

@@ -67,11 +67,14 @@ class _SpeedControllerPolicy:
             rover.max_wheel_speed)  # type: ignore[attr-defined]
         self._episode: object = None
         self.last_command = np.zeros(len(WHEEL_ORDER))
+        # where the controller's (front, middle, rear) of each side go in WHEEL_ORDER
+        self._wheel_index = {side: [WHEEL_ORDER.index(f"{p}_{side}") for p in
+                                    ("front", "middle", "rear")] for side in SIDES}
 
     def _action(self, profiles: dict[str, TerrainProfile], fronts: dict[str, float]) -> NDArray:
         omega = np.zeros(len(WHEEL_ORDER))
-        for k, side in enumerate(SIDES):
-            omega[3 * k : 3 * k + 3] = self.controller.wheel_speeds(
+        for side in SIDES:
+            omega[self._wheel_index[side]] = self.controller.wheel_speeds(
                 profiles[side], fronts[side], side, self.speed, self.rover.dt)
         if self.deadband > 0:  # deviations from the nominal speed shrink by the dead-band
             nominal = self.speed / self.rover.geometry.wheel_radius  # type: ignore[attr-defined]

@@ -205,6 +205,7 @@ class RoverSim:
         }
         self._wheels = [self.joint_index[wheel_joint(w)] for w in WHEEL_ORDER]
         self._wheel_links = [self.link_index[wheel_link(w)] for w in WHEEL_ORDER]
+        self._wheel_torque_limits = [g.max_wheel_torque] * len(WHEEL_ORDER)
         self._suspension = [self.joint_index[j] for j in g.suspension_joints]
         self._wheel_of_link = {link: k for k, link in enumerate(self._wheel_links)}
         carriers = [g.joints[wheel_joint(w)].parent for w in WHEEL_ORDER]
@@ -257,7 +258,7 @@ class RoverSim:
             self._wheels,
             pybullet.VELOCITY_CONTROL,
             targetVelocities=list(omega),
-            forces=[self.geometry.max_wheel_torque] * len(self._wheels),
+            forces=self._wheel_torque_limits,
         )
 
     def run(self, steps: int) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:

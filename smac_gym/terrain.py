@@ -32,6 +32,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from smac_gym.geometry import SIDES
+
 #: Grid spacing of every course, m.  1 cm keeps an 8 cm step within one cell.
 RESOLUTION = 0.01
 #: The x-range every course covers, m.
@@ -46,7 +48,6 @@ OBSTACLE_X = 1.0
 #: wheel is then clear of it).
 GOAL_MARGIN = 0.6
 
-SIDES = ("left", "right")
 
 
 def course_grid() -> NDArray[np.float64]:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -114,7 +115,9 @@ class RoverEnv(gym.Env):
     and ``ground``.
 
     ## Arguments
-    ``terrain`` (preset name of `PRESETS` or a `Terrain`, default "step"),
+    ``terrain`` (preset name of `PRESETS` or a `Terrain`, default "step"; or a
+    sequence of them, one drawn from ``np_random`` at every reset, for
+    training on a mix of courses),
     ``friction`` ("high", "wood", "sand" or μ), ``target_speed`` (m/s, the
     nominal driving speed, 0.15), ``control_hz`` (20), ``sim_hz`` (240, a
     multiple of control_hz), ``sensor_noise`` (1.0), the reward weights of
@@ -130,7 +133,7 @@ class RoverEnv(gym.Env):
 
     def __init__(
         self,
-        terrain: str | Terrain = "step",
+        terrain: str | Terrain | Sequence[str | Terrain] = "step",
         friction: str | float = "high",
         target_speed: float = 0.15,
         control_hz: float = 20.0,
@@ -169,8 +172,9 @@ class RoverEnv(gym.Env):
         ground = Ground.make(friction)
         spec = self._terrain_spec
         # a random course is drawn at reset, from the seeded np_random
-        first = spec if isinstance(spec, Terrain) else Terrain.preset(
-            "flat" if spec == "random" else spec)
+        first = spec[0] if isinstance(spec, tuple) else spec
+        first = first if isinstance(first, Terrain) else Terrain.preset(
+            "flat" if first == "random" else first)
         self.sim = RoverSim(self.geometry, first, ground, self.sim_dt, gui=render_mode == "human")
         self.sensors = Sensors(len(self.geometry.suspension_joints), self.dt, sensor_noise,
                                noise_model)
@@ -235,17 +239,28 @@ class RoverEnv(gym.Env):
             self.render()
         return self._get_obs(readings), info
 
-    def _check_terrain(self, terrain: str | Terrain) -> str | Terrain:
+    def _check_terrain(
+        self, terrain: str | Terrain | Sequence[str | Terrain]
+    ) -> str | Terrain | tuple[str | Terrain, ...]:
         if isinstance(terrain, Terrain):
             return terrain
+        if isinstance(terrain, Sequence) and not isinstance(terrain, str):
+            if len(terrain) == 0:
+                raise ValueError("terrain: an empty sequence of courses")
+            courses = tuple(self._check_terrain(t) for t in terrain)
+            if any(isinstance(c, tuple) for c in courses):
+                raise ValueError("terrain: a sequence of courses cannot nest sequences")
+            return courses  # type: ignore[return-value]
         if not isinstance(terrain, str) or terrain not in PRESETS:
             raise ValueError(f"unknown terrain {terrain!r}; valid presets: {', '.join(PRESETS)} "
-                             "or a smac_gym.Terrain")
+                             "or a smac_gym.Terrain (or a sequence of them)")
         return terrain
 
     def _load_course(self) -> None:
         """Put the requested course in the simulator if it is not there already."""
         spec = self._terrain_spec
+        if isinstance(spec, tuple):  # a mix of courses: draw this episode's
+            spec = spec[int(self.np_random.integers(len(spec)))]
         if spec == "random":
             self.sim.set_terrain(Terrain.preset("random", self.np_random))
         elif isinstance(spec, Terrain):

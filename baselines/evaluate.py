@@ -2,10 +2,13 @@
 
     python baselines/evaluate.py                      # the paper's suite, all policies
     python baselines/evaluate.py --terrains step hill --frictions high --episodes 10
+    python baselines/evaluate.py --policies uniform smac oracle ppo --frictions high --episodes 10
 
 By default it runs the paper's suite (step, hill and smooth_step at high
 friction; step, hill and rocks on sand) for uniform speed, SMAC and the
-oracle, and writes to ``--out``: ``summary.json`` / ``.csv`` / ``.md`` (the
+oracle (``--policies ppo`` or ``sac`` adds a learned policy: the model
+shipped in ``agents/trained/<algo>_<rover>``, or ``--model PATH``, a folder
+written by ``agents/train.py``), and writes to ``--out``: ``summary.json`` / ``.csv`` / ``.md`` (the
 table, also printed), ``run.json`` (command line, seeds, versions) and the
 figures: profiled vs true wheel paths (paper Fig. 5), wheel centres against
 time (Fig. 6), commanded vs ideal wheel speeds (Fig. 7), belief snapshots
@@ -33,6 +36,7 @@ from tqdm import tqdm
 import smac_gym  # noqa: F401  (registers the environments)
 from smac_gym import plots
 from smac_gym.evaluation import (
+    LEARNED,
     METRICS,
     PAPER_SUITE,
     POLICIES,
@@ -44,13 +48,18 @@ from smac_gym.evaluation import (
 from smac_gym.ground import GROUND_PRESETS
 from smac_gym.terrain import PRESETS
 
+#: The shipped models: agents/trained/<algo>_<rover>.
+TRAINED = Path(__file__).resolve().parents[1] / "agents" / "trained"
+
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--rovers", nargs="+", default=["rocker_bogie"],
                         help=f"rovers, from: {', '.join(ROVERS)}")
     parser.add_argument("--policies", nargs="+", default=list(POLICIES),
-                        help=f"policies, from: {', '.join(POLICIES)}")
+                        help=f"policies, from: {', '.join([*POLICIES, *LEARNED])}")
+    parser.add_argument("--model", type=Path, help="model folder of the learned policy (default: "
+                        "agents/trained/<algo>_<rover>)")
     parser.add_argument("--terrains", nargs="+",
                         help=f"courses, from: {', '.join(PRESETS)} (with --frictions: every "
                              "pair; neither: the paper's suite)")
@@ -62,7 +71,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1,
                         help="worker processes (default: all cores)")
     args = parser.parse_args(argv)
-    checks = (("rover", args.rovers, ROVERS), ("policy", args.policies, POLICIES),
+    checks = (("rover", args.rovers, ROVERS), ("policy", args.policies, [*POLICIES, *LEARNED]),
               ("terrain", args.terrains or [], PRESETS),
               ("friction", args.frictions or [], GROUND_PRESETS))
     for kind, names, valid in checks:
@@ -71,7 +80,22 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                 parser.error(f"unknown {kind} {name!r}; valid: {', '.join(valid)}")
     if args.episodes < 1 or args.workers < 1:
         parser.error("--episodes and --workers must be at least 1")
+    learned = [p for p in args.policies if p in LEARNED]
+    if args.model is not None and len(learned) != 1:
+        parser.error("--model needs exactly one learned policy in --policies "
+                     f"({', '.join(LEARNED)})")
+    for policy in learned:
+        for rover in args.rovers:
+            folder = model_folder(args, policy, rover)
+            if not (folder / "config.yml").is_file():
+                parser.error(f"no {policy} model for {rover} in {folder}; train one with "
+                             f"agents/train.py --algo {policy} or pass --model PATH")
     return args
+
+
+def model_folder(args: argparse.Namespace, policy: str, rover: str) -> Path:
+    """The model folder of a learned policy: --model, or the shipped one."""
+    return args.model if args.model is not None else TRAINED / f"{policy}_{rover}"
 
 
 def courses(args: argparse.Namespace) -> list[tuple[str, str]]:
@@ -112,7 +136,9 @@ def write_outputs(out: Path, rows: list[dict[str, Any]], traces: dict[tuple, Tra
 def _run(job: tuple[str, str, str, str], args: argparse.Namespace
          ) -> tuple[dict[str, Any], Trace | None]:
     policy, terrain, friction, rover = job
-    return evaluate(policy, terrain, friction, args.episodes, args.seed, trace=True, rover=rover)
+    model = model_folder(args, policy, rover) if policy in LEARNED else None
+    return evaluate(policy, terrain, friction, args.episodes, args.seed, trace=True, rover=rover,
+                    model=model)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -139,7 +165,11 @@ def main(argv: list[str] | None = None) -> None:
         "wall_time_s": round(time.perf_counter() - started, 1),
         "workers": args.workers,
         "versions": {name: metadata.version(name) for name in
-                     ("smac_gym", "gymnasium", "pybullet", "numpy", "matplotlib")},
+                     ("smac_gym", "gymnasium", "pybullet", "numpy", "matplotlib")
+                     + (("stable_baselines3", "torch") if set(args.policies) & set(LEARNED)
+                        else ())},
+        "models": {f"{p}_{r}": str(model_folder(args, p, r)) for p in args.policies
+                   if p in LEARNED for r in args.rovers},
         "python": platform.python_version(),
         "machine": f"{platform.machine()}, {os.cpu_count()} cores",
     }

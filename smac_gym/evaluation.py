@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -24,6 +25,8 @@ from smac_gym.geometry import SIDES, WHEEL_ORDER
 from smac_gym.policies import OracleSpeedPolicy, SMACPolicy, UniformSpeedPolicy
 
 POLICIES = {"uniform": UniformSpeedPolicy, "smac": SMACPolicy, "oracle": OracleSpeedPolicy}
+#: Learned policies: a model folder written by ``agents/train.py`` (`smac_gym.learned`).
+LEARNED = ("ppo", "sac")
 #: Rover names of the evaluation and their environment ids.
 ROVERS = {"rocker_bogie": "smac_gym/RockerBogie-v0", "crab": "smac_gym/Crab-v0"}
 #: The paper's suite: its indoor obstacles at high friction, and the sand pool.
@@ -143,18 +146,39 @@ def _ci(values: list[float]) -> float | None:
     return metrics.ci95(finite) if finite else None
 
 
+def make_policy(name: str, env: gym.Env, model: str | Path | None = None) -> Any:
+    """The policy called ``name`` (`POLICIES` or `LEARNED`) for ``env``.
+
+    A learned policy loads the model folder ``model`` (its config.yml must
+    name the same algorithm).
+    """
+    if name in POLICIES:
+        return POLICIES[name](env)
+    if name not in LEARNED:
+        raise ValueError(f"unknown policy {name!r}; valid: {', '.join([*POLICIES, *LEARNED])}")
+    if model is None:
+        raise ValueError(f"policy {name!r} needs a model folder (agents/train.py writes one)")
+    from smac_gym.learned import LearnedPolicy, load_config
+
+    algo = load_config(model)["algo"]
+    if algo != name:
+        raise ValueError(f"{model} holds a {algo} model, not {name}")
+    return LearnedPolicy.load(env, model)
+
+
 def evaluate(
     policy_name: str, terrain: str, friction: str, episodes: int, seed: int = 0,
-    trace: bool = False, rover: str = "rocker_bogie",
+    trace: bool = False, rover: str = "rocker_bogie", model: str | Path | None = None,
 ) -> tuple[dict[str, Any], Trace | None]:
     """One policy on one course, with one rover, over seeds ``seed … seed + episodes − 1``.
 
+    ``model``: the model folder of a learned policy (see `make_policy`).
     Returns the summary row (each metric's mean over the episodes where it
     applies, and its 95 % CI as ``<metric>_ci95``; ``None`` where it never
     applies) and, with ``trace``, the trace of the first episode.
     """
     env = gym.make(ROVERS[rover], terrain=terrain, friction=friction)
-    policy = POLICIES[policy_name](env)
+    policy = make_policy(policy_name, env, model)
     recorded = Trace(policy_name, terrain, friction, env.unwrapped.dt) if trace else None
     results = [run_episode(env, policy, seed + k, recorded if k == 0 else None)
                for k in range(episodes)]

@@ -6,10 +6,14 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from gymnasium import spaces
 from numpy.typing import NDArray
 
-from smac_gym.geometry import SIDES
-from smac_gym.policies import SMACPolicy
+from smac_gym.geometry import SIDES, WHEEL_ORDER
+from smac_gym.policies import SMACPolicy, UniformSpeedPolicy
+
+#: Base policies a residual action can correct.
+RESIDUAL_BASES = {"uniform": UniformSpeedPolicy, "smac": SMACPolicy}
 
 
 class SMACInfo(gym.Wrapper):
@@ -45,3 +49,83 @@ class SMACInfo(gym.Wrapper):
     def step(self, action: NDArray) -> tuple[NDArray, float, bool, bool, dict[str, Any]]:
         observation, reward, terminated, truncated, info = self.env.step(action)
         return observation, reward, terminated, truncated, self._report(info, observation, False)
+
+
+def residual_command(base: NDArray, residual: NDArray, scale: float,
+                     deadband: float = 0.0) -> NDArray[np.float32]:
+    """``clip(base + scale · c, −1, 1)``: a base policy's action corrected.
+
+    Both in the env's action units (fractions of ω_max); ``residual`` in [−1, 1].
+    ``c`` is the residual through a dead-band, rescaled to keep the range:
+    ``sign(r) · max(|r| − deadband, 0) / (1 − deadband)``.  The wheel servos are
+    stiff: corrections of a few hundredths of a rad/s, as an untrained network
+    outputs, make the wheels fight (measured: +25 % energy on the step for a
+    freshly initialised policy), and the dead-band keeps them at the base speed.
+    """
+    residual = np.asarray(residual, dtype=np.float32)
+    if residual.shape != (len(WHEEL_ORDER),):
+        raise ValueError(f"residual action must have shape ({len(WHEEL_ORDER)},), got "
+                         f"{residual.shape}")
+    if not np.isfinite(residual).all():
+        raise ValueError(f"residual action contains NaN or infinite values: {residual}")
+    residual = np.clip(residual, -1.0, 1.0)
+    if deadband > 0:
+        residual = np.sign(residual) * np.maximum(np.abs(residual) - deadband, 0) / (1 - deadband)
+    return np.clip(base + scale * residual, -1.0, 1.0).astype(np.float32)
+
+
+class ResidualSpeedAction(gym.Wrapper):
+    """The agent's action corrects a base policy's wheel speeds.
+
+    The env receives ``clip(base + scale · action, −1, 1)``, where ``base`` is
+    the action of ``UniformSpeedPolicy`` (every wheel at the target speed) or
+    ``SMACPolicy`` for the current observation.  A zero action reproduces the
+    base policy, so a learner starts from it instead of from standing still.
+
+    Args:
+        env: the rover environment.
+        base: ``"uniform"`` or ``"smac"``.
+        scale: the largest correction, in fractions of ω_max (0.5 = 2 rad/s).
+        deadband: residuals smaller than this leave the base speed unchanged
+            (see `residual_command`).
+    """
+
+    def __init__(self, env: gym.Env, base: str = "uniform", scale: float = 0.5,
+                 deadband: float = 0.0) -> None:
+        super().__init__(env)
+        if base not in RESIDUAL_BASES:
+            raise ValueError(f"unknown base policy {base!r}; valid: {', '.join(RESIDUAL_BASES)}")
+        if not 0 < scale <= 2:
+            raise ValueError("scale must be in (0, 2]")
+        self.base = RESIDUAL_BASES[base](env)
+        if not 0 <= deadband < 1:
+            raise ValueError("deadband must be in [0, 1)")
+        self.scale = float(scale)
+        self.deadband = float(deadband)
+        self.action_space = spaces.Box(-1.0, 1.0, (len(WHEEL_ORDER),), np.float32)
+        self._base_action = np.zeros(len(WHEEL_ORDER), dtype=np.float32)
+
+    def reset(self, **kwargs: Any) -> tuple[NDArray, dict[str, Any]]:
+        observation, info = self.env.reset(**kwargs)
+        self._base_action = self.base.predict(observation, episode_start=np.array([True]))[0]
+        return observation, info
+
+    def step(self, action: NDArray) -> tuple[NDArray, float, bool, bool, dict[str, Any]]:
+        command = residual_command(self._base_action, action, self.scale, self.deadband)
+        observation, reward, terminated, truncated, info = self.env.step(command)
+        self._base_action = self.base.predict(observation)[0]
+        return observation, reward, terminated, truncated, info
+
+
+class TrainingInfo(gym.Wrapper):
+    """Keeps only the ``info`` entries a learner uses: ``is_success`` and the reward terms.
+
+    Subprocess vector envs pickle ``info`` through a pipe at every step; the
+    ground-truth arrays cost more to send than the learner's forward pass.
+    """
+
+    KEEP = ("is_success", "reward_terms")
+
+    def step(self, action: NDArray) -> tuple[NDArray, float, bool, bool, dict[str, Any]]:
+        observation, reward, terminated, truncated, info = self.env.step(action)
+        return observation, reward, terminated, truncated, {k: info[k] for k in self.KEEP}

@@ -1,0 +1,153 @@
+"""Learned policies: the training script, saving and loading, the shipped model."""
+
+import importlib.util
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import yaml
+
+import smac_gym  # noqa: F401
+from smac_gym.evaluation import run_episode
+from smac_gym.learned import LearnedPolicy
+from smac_gym.policies import UniformSpeedPolicy
+from smac_gym.training import load_hyperparams
+from smac_gym.wrappers import ResidualSpeedAction
+
+ROOT = Path(__file__).resolve().parents[1]
+SHIPPED = ROOT / "agents" / "trained" / "ppo_rocker_bogie"
+ENV_ID = "smac_gym/RockerBogie-v0"
+
+
+def _load_train_script():
+    spec = importlib.util.spec_from_file_location("train", ROOT / "agents" / "train.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+train_script = _load_train_script()
+
+
+def tiny_hyperparams(tmp_path, algo):
+    """The shipped YAML's entry, shrunk to a few hundred steps (one eval course, one seed)."""
+    config = load_hyperparams(ROOT / "agents" / "hyperparams" / f"{algo}.yml", ENV_ID)
+    config["eval"] = {"courses": [["step", "high"]], "episodes": 1, "seed": 7, "freq": 10**6}
+    config["checkpoint_freq"] = 128
+    if algo == "ppo":
+        config["algo_kwargs"].update(n_steps=64, batch_size=64, n_epochs=2)
+    else:
+        config["algo_kwargs"].update(learning_starts=50, batch_size=32, buffer_size=1000)
+    path = tmp_path / f"{algo}.yml"
+    path.write_text(yaml.safe_dump({ENV_ID: config}))
+    return path
+
+
+def check_round_trip(out):
+    """The saved folder reproduces the final in-training evaluation, episode for episode."""
+    final = json.loads((out / "evaluations.json").read_text())[-1]
+    env = gym.make(ENV_ID, terrain="step", friction="high")
+    policy = LearnedPolicy.load(env, out)
+    result = run_episode(env, policy, seed=7)
+    env.close()
+    course = final["courses"]["step/high"]
+    assert result["mean_reward"] == pytest.approx(course["return"], abs=1e-9)
+    assert result["slip_per_meter"] == pytest.approx(course["slip_per_meter"], abs=1e-12)
+
+
+def test_ppo_trains_saves_loads_and_resumes(tmp_path):
+    out = tmp_path / "ppo"
+    hyper = tiny_hyperparams(tmp_path, "ppo")
+    run = train_script.main(["--algo", "ppo", "--timesteps", "256", "--n-envs", "2", "--seed",
+                             "3", "--out", str(out), "--hyperparams", str(hyper),
+                             "--no-progress"])
+    assert run["timesteps"] == 256 and run["fps"] > 0
+    for name in ("model.zip", "vecnormalize.pkl", "config.yml", "run.json", "evaluations.json"):
+        assert (out / name).is_file(), name
+    config = yaml.safe_load((out / "config.yml").read_text())
+    assert config["algo"] == "ppo" and config["n_envs"] == 2 and config["n_timesteps"] == 256
+    assert "stable_baselines3" in json.loads((out / "run.json").read_text())["versions"]
+    assert list((out / "tb").iterdir()), "no TensorBoard log"
+    check_round_trip(out)
+
+    checkpoint = out / "checkpoints" / "ppo_128_steps.zip"
+    assert checkpoint.is_file()
+    assert (out / "checkpoints" / "ppo_vecnormalize_128_steps.pkl").is_file()
+    resumed = tmp_path / "resumed"
+    run = train_script.main(["--algo", "ppo", "--timesteps", "384", "--n-envs", "2", "--out",
+                             str(resumed), "--hyperparams", str(hyper), "--resume",
+                             str(checkpoint), "--no-progress"])
+    assert run["timesteps"] == 384 and run["timesteps_this_run"] == 256
+
+
+def test_sac_trains_saves_and_loads(tmp_path):
+    out = tmp_path / "sac"
+    run = train_script.main(["--algo", "sac", "--timesteps", "200", "--n-envs", "1", "--out",
+                             str(out), "--hyperparams", str(tiny_hyperparams(tmp_path, "sac")),
+                             "--no-progress"])
+    assert run["timesteps"] == 200
+    check_round_trip(out)
+
+
+def test_unknown_env_id_lists_the_known_ones(tmp_path):
+    with pytest.raises(ValueError, match="RockerBogie-v0"):
+        load_hyperparams(ROOT / "agents" / "hyperparams" / "ppo.yml", "smac_gym/Nope-v0")
+
+
+def test_zero_residual_is_uniform_speed_and_nan_is_refused():
+    env = ResidualSpeedAction(gym.make(ENV_ID, terrain="hill"), base="uniform", scale=0.5)
+    uniform = UniformSpeedPolicy(env)
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.zeros(6, dtype=np.float32))
+    expected = uniform.action * env.unwrapped.max_wheel_speed
+    np.testing.assert_allclose(info["wheel_speed_command"], expected, rtol=1e-6)
+    _, _, _, _, info = env.step(np.ones(6, dtype=np.float32))
+    np.testing.assert_allclose(info["wheel_speed_command"],
+                               expected + 0.5 * env.unwrapped.max_wheel_speed, rtol=1e-6)
+    with pytest.raises(ValueError, match="NaN"):
+        env.step(np.full(6, np.nan, dtype=np.float32))
+    env.close()
+
+
+def test_terrain_mix_is_drawn_from_the_seeded_rng():
+    def names(seed):
+        env = gym.make(ENV_ID, terrain=["step", "hill", "random"])
+        drawn = [env.reset(seed=seed)[1]["terrain"]] + [env.reset()[1]["terrain"]
+                                                         for _ in range(11)]
+        env.close()
+        return drawn
+
+    first = names(5)
+    assert first == names(5)
+    assert set(first) == {"step", "hill", "random"}
+    with pytest.raises(ValueError, match="valid presets"):
+        gym.make(ENV_ID, terrain=["step", "cliff"])
+
+
+def test_shipped_model_runs_a_full_episode():
+    env = gym.make(ENV_ID, terrain="step", friction="high")
+    policy = LearnedPolicy.load(env, SHIPPED)
+    result = run_episode(env, policy, seed=0)
+    env.close()
+    assert result["success_rate"] == 1.0
+    assert np.isfinite(result["mean_reward"]) and result["slip_per_meter"] > 0
+
+
+def test_evaluate_script_runs_the_shipped_model(tmp_path):
+    script = ROOT / "baselines" / "evaluate.py"
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    result = subprocess.run([sys.executable, str(script), "--policies", "uniform", "ppo",
+                             "--terrains", "hill", "--frictions", "high", "--episodes", "1",
+                             "--workers", "1", "--out", str(tmp_path)],
+                            capture_output=True, text=True, env=env, timeout=300)
+    assert result.returncode == 0, result.stderr
+    assert "| ppo | hill | high | 100% |" in result.stdout
+    missing = subprocess.run([sys.executable, str(script), "--policies", "sac", "--model",
+                              str(tmp_path / "none")], capture_output=True, text=True, env=env,
+                             timeout=120)
+    assert missing.returncode == 2 and "no sac model" in missing.stderr

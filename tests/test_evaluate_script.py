@@ -46,7 +46,7 @@ def test_tiny_run_writes_every_output(tmp_path):
     assert (tmp_path / "again" / "summary.md").read_text() == (out / "summary.md").read_text()
 
 
-@pytest.mark.parametrize("args, message", [(["--policies", "ppo"], "unknown policy"),
+@pytest.mark.parametrize("args, message", [(["--policies", "dqn"], "unknown policy"),
                                            (["--terrains", "moon"], "unknown terrain"),
                                            (["--frictions", "ice"], "unknown friction")])
 def test_bad_names_are_refused(args, message):

@@ -118,6 +118,12 @@ def machine() -> str:
     return f"{model}, {os.cpu_count()} cores"
 
 
+def command_line(args: argparse.Namespace) -> list[str]:
+    """The arguments this run was given (``main``'s argv, else the process's)."""
+    argv = getattr(args, "argv", None)
+    return list(sys.argv[1:] if argv is None else argv)
+
+
 def train(args: argparse.Namespace) -> dict[str, Any]:
     """Train as configured; writes the output folder and returns the run record."""
     config = resolve_config(args)
@@ -165,8 +171,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     eval_time = callbacks[0].seconds
     steps = model.num_timesteps - done_before
     run = {
-        "command": ["python", "agents/train.py", *(sys.argv[1:] if args.argv is None
-                                                   else args.argv)],
+        "command": ["python", "agents/train.py", *command_line(args)],
         "timesteps": int(model.num_timesteps),
         "timesteps_this_run": int(steps),
         "resumed_from": str(args.resume) if args.resume else None,

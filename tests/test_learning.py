@@ -151,3 +151,23 @@ def test_evaluate_script_runs_the_shipped_model(tmp_path):
                               str(tmp_path / "none")], capture_output=True, text=True, env=env,
                              timeout=120)
     assert missing.returncode == 2 and "no sac model" in missing.stderr
+
+
+def test_zero_residual_on_smac_drives_like_smac():
+    def commands(env, policy=None):
+        obs, _ = env.reset(seed=3)
+        out = []
+        for _ in range(110):  # past the front wheel's meeting the step
+            action = np.zeros(6, np.float32) if policy is None else policy.predict(obs)[0]
+            obs, _, _, _, info = env.step(action)
+            out.append(info["wheel_speed_command"])
+        env.close()
+        return np.array(out)
+
+    from smac_gym.policies import SMACPolicy
+
+    plain = gym.make(ENV_ID, terrain="step")
+    expected = commands(plain, SMACPolicy(plain))
+    assert np.ptp(expected[-30:], axis=1).max() > 0.3  # SMAC did vary the wheels' speeds
+    wrapped = ResidualSpeedAction(gym.make(ENV_ID, terrain="step"), base="smac", scale=0.5)
+    np.testing.assert_allclose(commands(wrapped), expected, atol=1e-6)

@@ -35,12 +35,12 @@ METRICS = (("return", "mean_reward", "return"), ("slip_per_meter", "slip_per_met
 def baselines(run: Path, config: dict[str, Any]) -> dict[str, dict[str, dict[str, float]]]:
     """Mean return and slip per metre of each classical policy per eval course (cached)."""
     evaluation = config["eval"]
-    key = {"courses": evaluation["courses"], "episodes": evaluation["episodes"],
-           "seed": evaluation["seed"], "env_id": config["env_id"]}
+    setting = {"courses": evaluation["courses"], "episodes": evaluation["episodes"],
+               "seed": evaluation["seed"], "env_id": config["env_id"]}
     cache = run / "baselines.json"
     if cache.is_file():
         stored = json.loads(cache.read_text())
-        if stored.get("key") == key:
+        if stored.get("key") == setting:
             return stored["values"]
     extra = {k: v for k, v in config["env_kwargs"].items() if k not in ("terrain", "friction")}
     values: dict[str, dict[str, dict[str, float]]] = {}
@@ -54,7 +54,7 @@ def baselines(run: Path, config: dict[str, Any]) -> dict[str, dict[str, dict[str
             course[name] = {metric: float(np.mean([r[key] for r in results]))
                             for metric, key, _ in METRICS}
         env.close()
-    cache.write_text(json.dumps({"key": key, "values": values}, indent=1))
+    cache.write_text(json.dumps({"key": setting, "values": values}, indent=1))
     return values
 
 

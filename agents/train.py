@@ -36,12 +36,12 @@ from typing import Any
 
 import torch
 import yaml
-from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
 
+from smac_gym.evaluation import PAPER_SUITE
+from smac_gym.learned import ALGOS, algorithm
 from smac_gym.training import CourseEvalCallback, load_hyperparams, make_vec_env, policy_kwargs
 
-ALGOS = {"ppo": PPO, "sac": SAC}
 ROOT = Path(__file__).resolve().parents[1]
 HYPERPARAMS = ROOT / "agents" / "hyperparams"
 
@@ -138,7 +138,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     env = make_vec_env(config["env_id"], config["n_envs"], args.seed, config["env_kwargs"],
                        config.get("normalize"), config["frame_stack"], vec_normalize=stats,
                        residual=config.get("residual"))
-    algo = ALGOS[args.algo]
+    algo = algorithm(args.algo)
     if args.resume:
         model = algo.load(args.resume, env=env, device="cpu", tensorboard_log=str(out / "tb"))
     else:
@@ -147,8 +147,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
                      verbose=0, **(config.get("algo_kwargs") or {}))
     evaluation = config.get("eval") or {}
     callbacks = [CourseEvalCallback(
-        config["env_id"], evaluation.get("courses", [["step", "high"], ["hill", "high"],
-                                                     ["smooth_step", "high"]]),
+        config["env_id"], evaluation.get("courses", [c for c in PAPER_SUITE if c[1] == "high"]),
         evaluation.get("episodes", 2), evaluation.get("seed", 1000),
         max(evaluation.get("freq", 20_000), 1), config["frame_stack"], out / "evaluations.json",
         {k: v for k, v in config["env_kwargs"].items() if k not in ("terrain", "friction")},

@@ -22,11 +22,12 @@ from numpy.typing import NDArray
 
 from smac_gym import metrics
 from smac_gym.geometry import SIDES, WHEEL_ORDER
+from smac_gym.learned import ALGOS
 from smac_gym.policies import OracleSpeedPolicy, SMACPolicy, UniformSpeedPolicy
 
 POLICIES = {"uniform": UniformSpeedPolicy, "smac": SMACPolicy, "oracle": OracleSpeedPolicy}
 #: Learned policies: a model folder written by ``agents/train.py`` (`smac_gym.learned`).
-LEARNED = ("ppo", "sac")
+LEARNED = ALGOS
 #: Rover names of the evaluation and their environment ids.
 ROVERS = {"rocker_bogie": "smac_gym/RockerBogie-v0", "crab": "smac_gym/Crab-v0"}
 #: The paper's suite: its indoor obstacles at high friction, and the sand pool.

@@ -30,6 +30,15 @@ from smac_gym.wrappers import RESIDUAL_BASES, residual_command
 ALGOS = ("ppo", "sac")
 
 
+def algorithm(name: str) -> Any:
+    """The SB3 class of an algorithm named in `ALGOS` (imported on demand: the ``rl`` extra)."""
+    from stable_baselines3 import PPO, SAC
+
+    if name not in ALGOS:
+        raise ValueError(f"unknown algorithm {name!r}; valid: {', '.join(ALGOS)}")
+    return {"ppo": PPO, "sac": SAC}[name]
+
+
 def load_config(folder: str | Path) -> dict[str, Any]:
     """The resolved training configuration saved beside a model (``config.yml``)."""
     import yaml
@@ -111,12 +120,9 @@ class LearnedPolicy:
     @classmethod
     def load(cls, env: gym.Env, folder: str | Path, device: str = "cpu") -> LearnedPolicy:
         """The model saved in ``folder`` by ``agents/train.py`` (see the module docstring)."""
-        from stable_baselines3 import PPO, SAC
-
         folder = Path(folder)
         config = load_config(folder)
-        algo = {"ppo": PPO, "sac": SAC}[config["algo"]]
-        model = algo.load(folder / "model.zip", device=device)
+        model = algorithm(config["algo"]).load(folder / "model.zip", device=device)
         normalizer = ObservationNormalizer.load(folder / "vecnormalize.pkl")
         return cls(env, model, normalizer, int(config.get("frame_stack", 1)),
                    config.get("residual"))

@@ -6,10 +6,11 @@
 
 By default it runs the paper's suite (step, hill and smooth_step at high
 friction; step, hill and rocks on sand) for uniform speed, SMAC and the
-oracle (``--policies ppo`` or ``sac`` adds a learned policy: the model
-shipped in ``agents/trained/<algo>_<rover>``, or ``--model PATH``, a folder
-written by ``agents/train.py``), and writes to ``--out``: ``summary.json`` / ``.csv`` / ``.md`` (the
-table, also printed), ``run.json`` (command line, seeds, versions) and the
+oracle (``--policies ppo``, ``sac``, ``smac+ppo`` or ``smac+sac`` adds a
+learned policy: the model in ``agents/trained/<name>_<rover>``, ``+`` written
+``_``, or ``--model PATH``, a folder written by ``agents/train.py``), and
+writes to ``--out``: ``summary.json`` / ``.csv`` / ``.md`` (the table, also
+printed), ``run.json`` (command line, seeds, versions) and the
 figures: profiled vs true wheel paths (paper Fig. 5), wheel centres against
 time (Fig. 6), commanded vs ideal wheel speeds (Fig. 7), belief snapshots
 (Fig. 3) and slip/energy bars.  Metrics: see `smac_gym.metrics`.  The same
@@ -89,13 +90,16 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
             folder = model_folder(args, policy, rover)
             if not (folder / "config.yml").is_file():
                 parser.error(f"no {policy} model for {rover} in {folder}; train one with "
-                             f"agents/train.py --algo {policy} or pass --model PATH")
+                             "agents/train.py (README: Learned policies) or pass --model PATH")
     return args
 
 
 def model_folder(args: argparse.Namespace, policy: str, rover: str) -> Path:
-    """The model folder of a learned policy: --model, or the shipped one."""
-    return args.model if args.model is not None else TRAINED / f"{policy}_{rover}"
+    """The model folder of a learned policy: --model, or the shipped one
+    (``agents/trained/ppo_rocker_bogie``, ``…/smac_ppo_rocker_bogie`` for ``smac+ppo``)."""
+    if args.model is not None:
+        return args.model
+    return TRAINED / f"{policy.replace('+', '_')}_{rover}"
 
 
 def courses(args: argparse.Namespace) -> list[tuple[str, str]]:

@@ -26,8 +26,14 @@ from smac_gym.learned import ALGOS
 from smac_gym.policies import OracleSpeedPolicy, SMACPolicy, UniformSpeedPolicy
 
 POLICIES = {"uniform": UniformSpeedPolicy, "smac": SMACPolicy, "oracle": OracleSpeedPolicy}
-#: Learned policies: a model folder written by ``agents/train.py`` (`smac_gym.learned`).
-LEARNED = ALGOS
+#: Learned policies, a model folder written by ``agents/train.py`` (`smac_gym.learned`):
+#: name → (algorithm, whether the model corrects SMAC's wheel speeds).  ``ppo``
+#: commands speeds itself (in practice corrections to uniform speed),
+#: ``smac+ppo`` corrects SMAC's.
+LEARNED: dict[str, tuple[str, bool]] = {
+    **{algo: (algo, False) for algo in ALGOS},
+    **{f"smac+{algo}": (algo, True) for algo in ALGOS},
+}
 #: Rover names of the evaluation and their environment ids.
 ROVERS = {"rocker_bogie": "smac_gym/RockerBogie-v0", "crab": "smac_gym/Crab-v0"}
 #: The paper's suite: its indoor obstacles at high friction, and the sand pool.
@@ -150,8 +156,8 @@ def _ci(values: list[float]) -> float | None:
 def make_policy(name: str, env: gym.Env, model: str | Path | None = None) -> Any:
     """The policy called ``name`` (`POLICIES` or `LEARNED`) for ``env``.
 
-    A learned policy loads the model folder ``model`` (its config.yml must
-    name the same algorithm).
+    A learned policy loads the model folder ``model``; its config.yml must name
+    the policy's algorithm, and a residual on SMAC exactly for ``smac+…`` names.
     """
     if name in POLICIES:
         return POLICIES[name](env)
@@ -161,9 +167,12 @@ def make_policy(name: str, env: gym.Env, model: str | Path | None = None) -> Any
         raise ValueError(f"policy {name!r} needs a model folder (agents/train.py writes one)")
     from smac_gym.learned import LearnedPolicy, load_config
 
-    algo = load_config(model)["algo"]
-    if algo != name:
-        raise ValueError(f"{model} holds a {algo} model, not {name}")
+    config = load_config(model)
+    algo, on_smac = LEARNED[name]
+    base = (config.get("residual") or {}).get("base")
+    if config["algo"] != algo or (base == "smac") != on_smac:
+        held = f"smac+{config['algo']}" if base == "smac" else config["algo"]
+        raise ValueError(f"{model} holds a {held} model, not {name}")
     return LearnedPolicy.load(env, model)
 
 

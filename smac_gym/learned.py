@@ -93,7 +93,8 @@ class LearnedPolicy:
         normalizer: the training observation statistics.
         frame_stack: how many consecutive observations the model sees.
         residual: if the model was trained through `ResidualSpeedAction`, its
-            keyword arguments (``base``, ``scale``, optional ``deadband``): the
+            keyword arguments (``base``, ``scale``, optional ``deadband`` and
+            ``symmetric``): the
             model's action then corrects the base policy's, exactly as in training.
     """
 
@@ -116,6 +117,7 @@ class LearnedPolicy:
         self.base = RESIDUAL_BASES[residual["base"]](env) if residual else None
         self._scale = float(residual["scale"]) if residual else 0.0
         self._deadband = float(residual.get("deadband", 0.0)) if residual else 0.0
+        self._symmetric = bool(residual.get("symmetric", False)) if residual else False
 
     @classmethod
     def load(cls, env: gym.Env, folder: str | Path, device: str = "cpu") -> LearnedPolicy:
@@ -148,4 +150,5 @@ class LearnedPolicy:
         if self.base is None:
             return np.asarray(action, dtype=np.float32), state
         base, _ = self.base.predict(observation, episode_start=np.array([started]))
-        return residual_command(base, action, self._scale, self._deadband), state
+        return residual_command(base, action, self._scale, self._deadband,
+                                self._symmetric), state

@@ -51,26 +51,38 @@ class SMACInfo(gym.Wrapper):
         return observation, reward, terminated, truncated, self._report(info, observation, False)
 
 
+#: Wheel positions along one side; a symmetric correction has one value per position.
+POSITIONS: tuple[str, ...] = tuple(w.removesuffix("_left") for w in WHEEL_ORDER
+                                   if w.endswith("_left"))
+#: For each wheel in `WHEEL_ORDER`, the index of its position in `POSITIONS`.
+_POSITION_OF_WHEEL = [POSITIONS.index(w.rsplit("_", 1)[0]) for w in WHEEL_ORDER]
+
+
 def residual_command(base: NDArray, residual: NDArray, scale: float,
-                     deadband: float = 0.0) -> NDArray[np.float32]:
+                     deadband: float = 0.0, symmetric: bool = False) -> NDArray[np.float32]:
     """``clip(base + scale · c, −1, 1)``: a base policy's action corrected.
 
-    Both in the env's action units (fractions of ω_max); ``residual`` in [−1, 1].
-    ``c`` is the residual through a dead-band, rescaled to keep the range:
-    ``sign(r) · max(|r| − deadband, 0) / (1 − deadband)``.  The wheel servos are
-    stiff: corrections of a few hundredths of a rad/s, as an untrained network
-    outputs, make the wheels fight (measured: +25 % energy on the step for a
-    freshly initialised policy), and the dead-band keeps them at the base speed.
+    Both in the env's action units (fractions of ω_max); ``residual`` in [−1, 1],
+    one value per wheel in `WHEEL_ORDER`, or with ``symmetric`` one per position
+    in `POSITIONS` (front, middle, rear), applied to the left and the right wheel
+    alike.  ``c`` is the residual through a dead-band, rescaled to keep the
+    range: ``sign(r) · max(|r| − deadband, 0) / (1 − deadband)``.  The wheel
+    servos are stiff: corrections of a few hundredths of a rad/s, as an
+    untrained network outputs, make the wheels fight (measured: +25 % energy on
+    the step for a freshly initialised policy), and the dead-band keeps them at
+    the base speed.
     """
     residual = np.asarray(residual, dtype=np.float32)
-    if residual.shape != (len(WHEEL_ORDER),):
-        raise ValueError(f"residual action must have shape ({len(WHEEL_ORDER)},), got "
-                         f"{residual.shape}")
+    size = len(POSITIONS) if symmetric else len(WHEEL_ORDER)
+    if residual.shape != (size,):
+        raise ValueError(f"residual action must have shape ({size},), got {residual.shape}")
     if not np.isfinite(residual).all():
         raise ValueError(f"residual action contains NaN or infinite values: {residual}")
     residual = np.clip(residual, -1.0, 1.0)
     if deadband > 0:
         residual = np.sign(residual) * np.maximum(np.abs(residual) - deadband, 0) / (1 - deadband)
+    if symmetric:
+        residual = residual[_POSITION_OF_WHEEL]
     return np.clip(base + scale * residual, -1.0, 1.0).astype(np.float32)
 
 
@@ -88,10 +100,13 @@ class ResidualSpeedAction(gym.Wrapper):
         scale: the largest correction, in fractions of ω_max (0.5 = 2 rad/s).
         deadband: residuals smaller than this leave the base speed unchanged
             (see `residual_command`).
+        symmetric: the action is ``Box(-1, 1, (3,))``, one correction per wheel
+            position (front, middle, rear) for both sides: on courses that are
+            the same under both sides the rover then stays symmetric.
     """
 
     def __init__(self, env: gym.Env, base: str = "uniform", scale: float = 0.5,
-                 deadband: float = 0.0) -> None:
+                 deadband: float = 0.0, symmetric: bool = False) -> None:
         super().__init__(env)
         if base not in RESIDUAL_BASES:
             raise ValueError(f"unknown base policy {base!r}; valid: {', '.join(RESIDUAL_BASES)}")
@@ -102,7 +117,9 @@ class ResidualSpeedAction(gym.Wrapper):
             raise ValueError("deadband must be in [0, 1)")
         self.scale = float(scale)
         self.deadband = float(deadband)
-        self.action_space = spaces.Box(-1.0, 1.0, (len(WHEEL_ORDER),), np.float32)
+        self.symmetric = bool(symmetric)
+        size = len(POSITIONS) if self.symmetric else len(WHEEL_ORDER)
+        self.action_space = spaces.Box(-1.0, 1.0, (size,), np.float32)
         self._base_action = np.zeros(len(WHEEL_ORDER), dtype=np.float32)
 
     def reset(self, **kwargs: Any) -> tuple[NDArray, dict[str, Any]]:
@@ -111,7 +128,8 @@ class ResidualSpeedAction(gym.Wrapper):
         return observation, info
 
     def step(self, action: NDArray) -> tuple[NDArray, float, bool, bool, dict[str, Any]]:
-        command = residual_command(self._base_action, action, self.scale, self.deadband)
+        command = residual_command(self._base_action, action, self.scale, self.deadband,
+                                   self.symmetric)
         observation, reward, terminated, truncated, info = self.env.step(command)
         self._base_action = self.base.predict(observation)[0]
         return observation, reward, terminated, truncated, info

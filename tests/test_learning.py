@@ -114,6 +114,23 @@ def test_zero_residual_is_uniform_speed_and_nan_is_refused():
     env.close()
 
 
+def test_symmetric_residual_corrects_both_sides_alike():
+    env = ResidualSpeedAction(gym.make(ENV_ID, terrain="hill"), base="uniform", scale=0.5,
+                              deadband=0.04, symmetric=True)
+    assert env.action_space.shape == (3,)
+    omega_max = env.unwrapped.max_wheel_speed
+    uniform = UniformSpeedPolicy(env).action * omega_max
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.zeros(3, dtype=np.float32))
+    np.testing.assert_allclose(info["wheel_speed_command"], uniform, rtol=1e-6)
+    _, _, _, _, info = env.step(np.array([1.0, -1.0, 0.02], dtype=np.float32))
+    expected = uniform + 0.5 * omega_max * np.array([1, -1, 0, 1, -1, 0])  # front, middle, rear
+    np.testing.assert_allclose(info["wheel_speed_command"], expected, rtol=1e-6)
+    with pytest.raises(ValueError, match="shape \\(3,\\)"):
+        env.step(np.zeros(6, dtype=np.float32))
+    env.close()
+
+
 def test_terrain_mix_is_drawn_from_the_seeded_rng():
     def names(seed):
         env = gym.make(ENV_ID, terrain=["step", "hill", "random"])
@@ -171,3 +188,15 @@ def test_zero_residual_on_smac_drives_like_smac():
     assert np.ptp(expected[-30:], axis=1).max() > 0.3  # SMAC did vary the wheels' speeds
     wrapped = ResidualSpeedAction(gym.make(ENV_ID, terrain="step"), base="smac", scale=0.5)
     np.testing.assert_allclose(commands(wrapped), expected, atol=1e-6)
+
+
+def test_learned_policy_names_must_match_the_model_folder():
+    from smac_gym.evaluation import make_policy
+
+    env = gym.make(ENV_ID, terrain="hill")
+    with pytest.raises(ValueError, match="holds a ppo model, not smac\\+ppo"):
+        make_policy("smac+ppo", env, SHIPPED)
+    with pytest.raises(ValueError, match="holds a ppo model, not sac"):
+        make_policy("sac", env, SHIPPED)
+    assert isinstance(make_policy("ppo", env, SHIPPED), LearnedPolicy)
+    env.close()

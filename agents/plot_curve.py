@@ -65,13 +65,15 @@ def plot(run: Path, out: Path) -> Path:
     reference = baselines(run, config)
     courses = list(reference)
     steps = np.array([entry["timesteps"] for entry in history])
+    base = (config.get("residual") or {}).get("base")
+    learner = ("SMAC+" if base == "smac" else "") + config["algo"].upper()
     fig, axes = plt.subplots(2, len(courses), figsize=(4.2 * len(courses), 5.8), squeeze=False,
                              sharex=True)
     for column, course in enumerate(courses):
         for row, (metric, _, label) in enumerate(METRICS):
             ax = axes[row, column]
             values = [entry["courses"][course][metric] for entry in history]
-            ax.plot(steps, values, color="k", marker=".", label=config["algo"].upper())
+            ax.plot(steps, values, color="k", marker=".", label=learner)
             for name, colour in COLOURS.items():
                 ax.axhline(reference[course][name][metric], color=colour, ls="--", label=name)
             if metric == "slip_per_meter":
@@ -83,7 +85,7 @@ def plot(run: Path, out: Path) -> Path:
                 ax.set_ylabel(label)
     axes[0, -1].legend(fontsize=8)
     seeds = config["eval"]
-    fig.suptitle(f"{config['algo'].upper()} on {config['env_id']}: evaluation every "
+    fig.suptitle(f"{learner} on {config['env_id']}: evaluation every "
                  f"{seeds['freq']} steps, seeds {seeds['seed']}–"
                  f"{seeds['seed'] + seeds['episodes'] - 1}, deterministic", fontsize=10)
     fig.tight_layout()

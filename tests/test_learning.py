@@ -21,6 +21,7 @@ from smac_gym.wrappers import ResidualSpeedAction
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = ROOT / "agents" / "trained" / "ppo_rocker_bogie"
+SHIPPED_SMAC_PPO = ROOT / "agents" / "trained" / "smac_ppo_rocker_bogie"
 ENV_ID = "smac_gym/RockerBogie-v0"
 
 
@@ -155,15 +156,27 @@ def test_shipped_model_runs_a_full_episode():
     assert np.isfinite(result["mean_reward"]) and result["slip_per_meter"] > 0
 
 
+@pytest.mark.parametrize("folder", [SHIPPED, SHIPPED_SMAC_PPO], ids=lambda f: f.name)
+def test_shipped_models_match_their_committed_hyperparameter_files(folder):
+    """A shipped model is the product of its YAML as committed (no silent drift)."""
+    saved = yaml.safe_load((folder / "config.yml").read_text())
+    committed = train_script.resolve_config(train_script.parse_args(
+        ["--algo", saved["algo"], "--env-id", saved["env_id"], "--seed", str(saved["seed"]),
+         "--hyperparams", str(ROOT / saved["hyperparams_file"])]))
+    assert committed == saved
+    assert json.loads((folder / "run.json").read_text())["timesteps"] >= saved["n_timesteps"]
+
+
 def test_evaluate_script_runs_the_shipped_model(tmp_path):
     script = ROOT / "baselines" / "evaluate.py"
     env = {**os.environ, "MPLBACKEND": "Agg"}
     result = subprocess.run([sys.executable, str(script), "--policies", "uniform", "ppo",
-                             "--terrains", "hill", "--frictions", "high", "--episodes", "1",
-                             "--workers", "1", "--out", str(tmp_path)],
+                             "smac+ppo", "--terrains", "hill", "--frictions", "high",
+                             "--episodes", "1", "--workers", "1", "--out", str(tmp_path)],
                             capture_output=True, text=True, env=env, timeout=300)
     assert result.returncode == 0, result.stderr
     assert "| ppo | hill | high | 100% |" in result.stdout
+    assert "| smac+ppo | hill | high | 100% |" in result.stdout
     missing = subprocess.run([sys.executable, str(script), "--policies", "sac", "--model",
                               str(tmp_path / "none")], capture_output=True, text=True, env=env,
                              timeout=120)

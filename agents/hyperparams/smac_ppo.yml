@@ -1,5 +1,8 @@
 # PPO residual on SMAC (`smac+ppo`): ppo.yml with one change, the policy corrects SMAC's wheel
-# speeds instead of uniform speed.  Keyed by env id (read by agents/train.py --hyperparams).
+# speeds instead of uniform speed.  agents/trained/smac_ppo_rocker_bogie is the product of
+#   python agents/train.py --algo ppo --hyperparams agents/hyperparams/smac_ppo.yml \
+#       --out agents/trained/smac_ppo_rocker_bogie --no-progress
+# Keyed by env id (read by agents/train.py --hyperparams).
 smac_gym/RockerBogie-v0: &rover
   n_timesteps: 400000          # as ppo.yml
   n_envs: 2                     # one subprocess env per core of the 2-core reference machine
@@ -12,7 +15,6 @@ smac_gym/RockerBogie-v0: &rover
     base: smac
     scale: 0.5                  # fractions of omega_max: up to 2 rad/s either way
     deadband: 0.04              # |action| < 0.04 keeps SMAC's speed (stiff servos fight)
-    symmetric: true             # one correction per wheel position, the same on both sides
   normalize:                    # SB3 VecNormalize
     norm_obs: true
     norm_reward: true

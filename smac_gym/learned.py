@@ -94,8 +94,8 @@ class LearnedPolicy:
         frame_stack: how many consecutive observations the model sees.
         residual: if the model was trained through `ResidualSpeedAction`, its
             keyword arguments (``base``, ``scale``, optional ``deadband`` and
-            ``symmetric``): the
-            model's action then corrects the base policy's, exactly as in training.
+            ``symmetric``): the model's action then corrects the base policy's,
+            exactly as in training.
     """
 
     def __init__(self, env: gym.Env, model: Any, normalizer: ObservationNormalizer,
@@ -115,9 +115,8 @@ class LearnedPolicy:
         self._episode: object = None
         #: The base policy a residual model corrects (None: the model's action is the command).
         self.base = RESIDUAL_BASES[residual["base"]](env) if residual else None
-        self._scale = float(residual["scale"]) if residual else 0.0
-        self._deadband = float(residual.get("deadband", 0.0)) if residual else 0.0
-        self._symmetric = bool(residual.get("symmetric", False)) if residual else False
+        #: `residual_command`'s keyword arguments (scale, deadband, symmetric).
+        self._correction = {k: v for k, v in (residual or {}).items() if k != "base"}
 
     @classmethod
     def load(cls, env: gym.Env, folder: str | Path, device: str = "cpu") -> LearnedPolicy:
@@ -150,5 +149,4 @@ class LearnedPolicy:
         if self.base is None:
             return np.asarray(action, dtype=np.float32), state
         base, _ = self.base.predict(observation, episode_start=np.array([started]))
-        return residual_command(base, action, self._scale, self._deadband,
-                                self._symmetric), state
+        return residual_command(base, action, **self._correction), state

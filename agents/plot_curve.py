@@ -24,7 +24,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import smac_gym  # noqa: E402,F401
-from smac_gym.evaluation import POLICIES, run_episode  # noqa: E402
+from smac_gym.evaluation import POLICIES, learned_name, run_episode  # noqa: E402
 from smac_gym.learned import load_config  # noqa: E402
 
 COLOURS = {"uniform": "tab:gray", "smac": "tab:orange", "oracle": "tab:blue"}
@@ -65,8 +65,7 @@ def plot(run: Path, out: Path) -> Path:
     reference = baselines(run, config)
     courses = list(reference)
     steps = np.array([entry["timesteps"] for entry in history])
-    base = (config.get("residual") or {}).get("base")
-    learner = ("SMAC+" if base == "smac" else "") + config["algo"].upper()
+    learner = learned_name(config).upper()
     fig, axes = plt.subplots(2, len(courses), figsize=(4.2 * len(courses), 5.8), squeeze=False,
                              sharex=True)
     for column, course in enumerate(courses):

@@ -27,13 +27,9 @@ from smac_gym.policies import OracleSpeedPolicy, SMACPolicy, UniformSpeedPolicy
 
 POLICIES = {"uniform": UniformSpeedPolicy, "smac": SMACPolicy, "oracle": OracleSpeedPolicy}
 #: Learned policies, a model folder written by ``agents/train.py`` (`smac_gym.learned`):
-#: name → (algorithm, whether the model corrects SMAC's wheel speeds).  ``ppo``
-#: commands speeds itself (in practice corrections to uniform speed),
-#: ``smac+ppo`` corrects SMAC's.
-LEARNED: dict[str, tuple[str, bool]] = {
-    **{algo: (algo, False) for algo in ALGOS},
-    **{f"smac+{algo}": (algo, True) for algo in ALGOS},
-}
+#: ``ppo`` commands speeds itself (in practice corrections to uniform speed),
+#: ``smac+ppo`` corrects SMAC's (see `learned_name`).
+LEARNED: tuple[str, ...] = (*ALGOS, *(f"smac+{algo}" for algo in ALGOS))
 #: Rover names of the evaluation and their environment ids.
 ROVERS = {"rocker_bogie": "smac_gym/RockerBogie-v0", "crab": "smac_gym/Crab-v0"}
 #: The paper's suite: its indoor obstacles at high friction, and the sand pool.
@@ -153,6 +149,13 @@ def _ci(values: list[float]) -> float | None:
     return metrics.ci95(finite) if finite else None
 
 
+def learned_name(config: dict[str, Any]) -> str:
+    """The `LEARNED` name of a model from its saved config: ``smac+<algo>`` for a
+    residual on SMAC's speeds, else ``<algo>``."""
+    base = (config.get("residual") or {}).get("base")
+    return f"smac+{config['algo']}" if base == "smac" else config["algo"]
+
+
 def make_policy(name: str, env: gym.Env, model: str | Path | None = None) -> Any:
     """The policy called ``name`` (`POLICIES` or `LEARNED`) for ``env``.
 
@@ -167,11 +170,8 @@ def make_policy(name: str, env: gym.Env, model: str | Path | None = None) -> Any
         raise ValueError(f"policy {name!r} needs a model folder (agents/train.py writes one)")
     from smac_gym.learned import LearnedPolicy, load_config
 
-    config = load_config(model)
-    algo, on_smac = LEARNED[name]
-    base = (config.get("residual") or {}).get("base")
-    if config["algo"] != algo or (base == "smac") != on_smac:
-        held = f"smac+{config['algo']}" if base == "smac" else config["algo"]
+    held = learned_name(load_config(model))
+    if held != name:
         raise ValueError(f"{model} holds a {held} model, not {name}")
     return LearnedPolicy.load(env, model)
 

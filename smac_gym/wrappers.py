@@ -112,9 +112,9 @@ class ResidualSpeedAction(gym.Wrapper):
             raise ValueError(f"unknown base policy {base!r}; valid: {', '.join(RESIDUAL_BASES)}")
         if not 0 < scale <= 2:
             raise ValueError("scale must be in (0, 2]")
-        self.base = RESIDUAL_BASES[base](env)
         if not 0 <= deadband < 1:
             raise ValueError("deadband must be in [0, 1)")
+        self.base = RESIDUAL_BASES[base](env)
         self.scale = float(scale)
         self.deadband = float(deadband)
         self.symmetric = bool(symmetric)

@@ -40,7 +40,14 @@ from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
 
 from smac_gym.evaluation import PAPER_SUITE
 from smac_gym.learned import ALGOS, algorithm
-from smac_gym.training import CourseEvalCallback, load_hyperparams, make_vec_env, policy_kwargs
+from smac_gym.training import (
+    CourseEvalCallback,
+    available_cpus,
+    load_hyperparams,
+    make_vec_env,
+    pin_to_cpu,
+    policy_kwargs,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 HYPERPARAMS = ROOT / "agents" / "hyperparams"
@@ -60,6 +67,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--resume", type=Path, help="a checkpoint .zip to continue from; its "
                         "vecnormalize .pkl is found beside it")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--no-pin", action="store_true", help="leave the processes to the "
+                        "scheduler (default on Linux: each subprocess env on its own CPU, the "
+                        "learner on the next free one or beside the last env)")
     args = parser.parse_args(argv)
     if args.out is None:
         rover = args.env_id.split("/")[-1].split("-")[0].lower()
@@ -118,6 +128,20 @@ def machine() -> str:
     return f"{model}, {os.cpu_count()} cores"
 
 
+def cpu_plan(n_envs: int, pin: bool) -> dict[str, Any] | None:
+    """Which CPU each subprocess env and the learner get, or None (no pinning).
+
+    Env ``k`` gets ``cpus[k % len(cpus)]``; the learner the first CPU no env
+    has, else the last env's (the learner and the envs take turns: it waits
+    while they step).
+    """
+    cpus = available_cpus() if pin and n_envs > 1 else None
+    if not cpus:
+        return None
+    envs = [cpus[k % len(cpus)] for k in range(n_envs)]
+    return {"envs": envs, "learner": cpus[n_envs] if len(cpus) > n_envs else envs[-1]}
+
+
 def command_line(args: argparse.Namespace) -> list[str]:
     """The arguments this run was given (``main``'s argv, else the process's)."""
     argv = getattr(args, "argv", None)
@@ -134,10 +158,15 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     # the policy's Normal distribution checks its arguments at every step otherwise (~40 µs)
     torch.distributions.Distribution.set_default_validate_args(False)
 
+    pinning = cpu_plan(config["n_envs"], not args.no_pin)
+    if pinning:
+        pin_to_cpu(pinning["learner"])
+
     stats = checkpoint_statistics(args.resume) if args.resume else None
     env = make_vec_env(config["env_id"], config["n_envs"], args.seed, config["env_kwargs"],
                        config.get("normalize"), config["frame_stack"], vec_normalize=stats,
-                       residual=config.get("residual"))
+                       residual=config.get("residual"),
+                       cpus=pinning["envs"] if pinning else None)
     algo = algorithm(args.algo)
     if args.resume:
         model = algo.load(args.resume, env=env, device="cpu", tensorboard_log=str(out / "tb"))
@@ -180,6 +209,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
         "fps_excluding_evaluation": round(steps / max(wall - eval_time, 1e-9), 1),
         "machine": machine(),
         "torch_threads": torch.get_num_threads(),
+        "cpu_pinning": pinning,
         "versions": {name: metadata.version(name) for name in
                      ("smac_gym", "stable_baselines3", "torch", "gymnasium", "pybullet",
                       "numpy")},

@@ -4,8 +4,9 @@
   mapping keyed by env id (no evaluated strings: activation functions are
   named, ``tanh`` or ``relu``);
 - `make_vec_env` builds the training vector env: subprocess envs (one per
-  core), each on a mix of courses drawn from its seeded ``np_random``,
-  ``VecNormalize`` on the observations (and rewards), then ``VecFrameStack``;
+  core, each pinned to its core with `available_cpus`), each on a mix of
+  courses drawn from its seeded ``np_random``, ``VecNormalize`` on the
+  observations (and rewards), then ``VecFrameStack``;
 - `CourseEvalCallback` evaluates the model being trained on fixed, seeded
   courses (the paper's obstacles) with the same `smac_gym.learned.LearnedPolicy`
   and `smac_gym.evaluation.run_episode` as the baseline evaluation, and logs
@@ -18,8 +19,10 @@ Requires the ``rl`` extra.
 from __future__ import annotations
 
 import json
+import os
 import time
 from collections.abc import Sequence
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -28,7 +31,7 @@ import numpy as np
 import torch
 import yaml
 from stable_baselines3.common.callbacks import BaseCallback
-from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
+from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import (
     DummyVecEnv,
     SubprocVecEnv,
@@ -78,6 +81,26 @@ def policy_kwargs(config: dict[str, Any]) -> dict[str, Any]:
     return kwargs
 
 
+def available_cpus() -> list[int] | None:
+    """The CPUs this process may run on (Linux), else None (no pinning possible)."""
+    if not hasattr(os, "sched_getaffinity"):
+        return None
+    return sorted(os.sched_getaffinity(0))
+
+
+def pin_to_cpu(cpu: int | None) -> None:
+    """Keep this process on one CPU (Linux; ``None`` or elsewhere: nothing happens).
+
+    Measured on the 2-core reference machine (PPO, 2 subprocess envs): left to
+    the scheduler, a woken env often lands on the core the other env is using,
+    and PPO's throughput was 300–325 env steps/s; with each env on its own
+    core and the learner beside the last, 377–454 (README, "Training
+    throughput").  Pinning changes where the work runs, not what it computes.
+    """
+    if cpu is not None and hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, {cpu})
+
+
 def make_env(env_id: str, residual: dict[str, Any] | None = None, compact_info: bool = False,
              **kwargs: Any) -> gym.Env:
     """``gym.make`` (this module imports smac_gym, so subprocesses know the ids), wrapped.
@@ -91,24 +114,40 @@ def make_env(env_id: str, residual: dict[str, Any] | None = None, compact_info: 
     return TrainingInfo(env) if compact_info else env
 
 
+def _training_env(rank: int, seed: int, cpu: int | None, env_id: str,
+                  residual: dict[str, Any] | None, kwargs: dict[str, Any]) -> gym.Env:
+    """Env ``rank`` of the training vector env (runs in its subprocess)."""
+    pin_to_cpu(cpu)
+    env = make_env(env_id, residual, compact_info=True, **kwargs)
+    env.action_space.seed(seed + rank)  # as SB3's make_vec_env; the env is seeded at reset
+    return Monitor(env)
+
+
 def make_vec_env(
     env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any],
     normalize: dict[str, Any] | None = None, frame_stack: int = 1,
     vec_normalize: str | Path | None = None, residual: dict[str, Any] | None = None,
+    cpus: Sequence[int] | None = None,
 ) -> VecEnv:
     """The training env: ``VecFrameStack(VecNormalize(SubprocVecEnv(Monitor(env) × n_envs)))``.
 
-    Env ``k`` is seeded with ``seed + k``.  With one env, no subprocess
-    (``DummyVecEnv``).  ``vec_normalize``: a saved ``vecnormalize.pkl`` whose
-    statistics to continue from (resuming).  ``residual``: see `make_env`.
+    Env ``k`` is seeded with ``seed + k`` (as SB3's ``make_vec_env`` does).
+    With one env, no subprocess (``DummyVecEnv``).  ``vec_normalize``: a saved
+    ``vecnormalize.pkl`` whose statistics to continue from (resuming).
+    ``residual``: see `make_env`.  ``cpus``: subprocess env ``k`` is pinned to
+    ``cpus[k % len(cpus)]`` (see `pin_to_cpu`); None leaves them to the
+    scheduler.
     """
     kwargs = dict(env_kwargs)
     if isinstance(kwargs.get("terrain"), list):
         kwargs["terrain"] = tuple(kwargs["terrain"])
-    vec_cls = SubprocVecEnv if n_envs > 1 else DummyVecEnv
-    venv = sb3_make_vec_env(make_env, n_envs=n_envs, seed=seed, vec_env_cls=vec_cls,
-                            env_kwargs={"env_id": env_id, "residual": residual,
-                                        "compact_info": True, **kwargs})
+    if n_envs > 1:
+        env_fns = [partial(_training_env, k, seed, cpus[k % len(cpus)] if cpus else None,
+                           env_id, residual, kwargs) for k in range(n_envs)]
+        venv: VecEnv = SubprocVecEnv(env_fns)
+    else:
+        venv = DummyVecEnv([partial(_training_env, 0, seed, None, env_id, residual, kwargs)])
+    venv.seed(seed)
     if vec_normalize is not None:
         venv = VecNormalize.load(str(vec_normalize), venv)
         venv.training = True

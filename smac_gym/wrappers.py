@@ -56,10 +56,14 @@ POSITIONS: tuple[str, ...] = tuple(w.removesuffix("_left") for w in WHEEL_ORDER
                                    if w.endswith("_left"))
 #: For each wheel in `WHEEL_ORDER`, the index of its position in `POSITIONS`.
 _POSITION_OF_WHEEL = [POSITIONS.index(w.rsplit("_", 1)[0]) for w in WHEEL_ORDER]
+#: The wheels of each side, as indices into `WHEEL_ORDER`.
+_WHEELS_OF_SIDE = [[k for k, w in enumerate(WHEEL_ORDER) if w.endswith(f"_{side}")]
+                   for side in SIDES]
 
 
 def residual_command(base: NDArray, residual: NDArray, scale: float,
-                     deadband: float = 0.0, symmetric: bool = False) -> NDArray[np.float32]:
+                     deadband: float = 0.0, symmetric: bool = False,
+                     zero_mean: bool = False) -> NDArray[np.float32]:
     """``clip(base + scale · c, −1, 1)``: a base policy's action corrected.
 
     Both in the env's action units (fractions of ω_max); ``residual`` in [−1, 1],
@@ -71,6 +75,14 @@ def residual_command(base: NDArray, residual: NDArray, scale: float,
     untrained network outputs, make the wheels fight (measured: +25 % energy on
     the step for a freshly initialised policy), and the dead-band keeps them at
     the base speed.
+
+    ``zero_mean``: each side's corrections have their mean subtracted, so the
+    mean wheel speed of a side stays the base policy's (up to the clip): the
+    correction shares speed out among a side's wheels, as SMAC's terrain ratios
+    do, and can neither slow a side down nor steer the rover.  It is meant
+    against the step's stalled climbs, where the wheels behind slowed as the
+    front wheel met the face; it removes some, not all (README, "Why the step
+    defeats PPO here").
     """
     residual = np.asarray(residual, dtype=np.float32)
     size = len(POSITIONS) if symmetric else len(WHEEL_ORDER)
@@ -83,6 +95,10 @@ def residual_command(base: NDArray, residual: NDArray, scale: float,
         residual = np.sign(residual) * np.maximum(np.abs(residual) - deadband, 0) / (1 - deadband)
     if symmetric:
         residual = residual[_POSITION_OF_WHEEL]
+    if zero_mean:
+        residual = residual.copy()
+        for wheels in _WHEELS_OF_SIDE:
+            residual[wheels] -= residual[wheels].mean()
     return np.clip(base + scale * residual, -1.0, 1.0).astype(np.float32)
 
 
@@ -103,10 +119,12 @@ class ResidualSpeedAction(gym.Wrapper):
         symmetric: the action is ``Box(-1, 1, (3,))``, one correction per wheel
             position (front, middle, rear) for both sides: on courses that are
             the same under both sides the rover then stays symmetric.
+        zero_mean: each side's corrections sum to zero (see `residual_command`).
     """
 
     def __init__(self, env: gym.Env, base: str = "uniform", scale: float = 0.5,
-                 deadband: float = 0.0, symmetric: bool = False) -> None:
+                 deadband: float = 0.0, symmetric: bool = False,
+                 zero_mean: bool = False) -> None:
         super().__init__(env)
         if base not in RESIDUAL_BASES:
             raise ValueError(f"unknown base policy {base!r}; valid: {', '.join(RESIDUAL_BASES)}")
@@ -118,6 +136,7 @@ class ResidualSpeedAction(gym.Wrapper):
         self.scale = float(scale)
         self.deadband = float(deadband)
         self.symmetric = bool(symmetric)
+        self.zero_mean = bool(zero_mean)
         size = len(POSITIONS) if self.symmetric else len(WHEEL_ORDER)
         self.action_space = spaces.Box(-1.0, 1.0, (size,), np.float32)
         self._base_action = np.zeros(len(WHEEL_ORDER), dtype=np.float32)
@@ -129,7 +148,7 @@ class ResidualSpeedAction(gym.Wrapper):
 
     def step(self, action: NDArray) -> tuple[NDArray, float, bool, bool, dict[str, Any]]:
         command = residual_command(self._base_action, action, self.scale, self.deadband,
-                                   self.symmetric)
+                                   self.symmetric, self.zero_mean)
         observation, reward, terminated, truncated, info = self.env.step(command)
         self._base_action = self.base.predict(observation)[0]
         return observation, reward, terminated, truncated, info

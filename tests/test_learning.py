@@ -16,7 +16,7 @@ import smac_gym  # noqa: F401
 from smac_gym.evaluation import run_episode
 from smac_gym.learned import LearnedPolicy
 from smac_gym.policies import UniformSpeedPolicy
-from smac_gym.training import load_hyperparams
+from smac_gym.training import available_cpus, load_hyperparams, make_vec_env
 from smac_gym.wrappers import ResidualSpeedAction
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -130,6 +130,50 @@ def test_symmetric_residual_corrects_both_sides_alike():
     with pytest.raises(ValueError, match="shape \\(3,\\)"):
         env.step(np.zeros(6, dtype=np.float32))
     env.close()
+
+
+def test_zero_mean_residual_shares_speed_out_along_each_side():
+    env = ResidualSpeedAction(gym.make(ENV_ID, terrain="hill"), base="uniform", scale=0.5,
+                              zero_mean=True)
+    omega_max = env.unwrapped.max_wheel_speed
+    uniform = UniformSpeedPolicy(env).action * omega_max
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.array([0.6, -0.3, 0.0, 0.3, 0.3, 0.3], dtype=np.float32))
+    left, right = info["wheel_speed_command"][:3], info["wheel_speed_command"][3:]
+    # the left side's mean (0.1) is taken off; the right side's equal corrections cancel
+    np.testing.assert_allclose(left, uniform[:3] + 0.5 * omega_max * np.array([0.5, -0.4, -0.1]),
+                               rtol=1e-6)
+    np.testing.assert_allclose(right, uniform[3:], rtol=1e-6)
+    assert left.mean() == pytest.approx(uniform[:3].mean(), rel=1e-6)
+    env.close()
+
+
+def test_cpu_plan_gives_each_env_a_cpu_and_the_learner_a_free_one(monkeypatch):
+    monkeypatch.setattr(train_script, "available_cpus", lambda: [0, 1])
+    assert train_script.cpu_plan(2, pin=True) == {"envs": [0, 1], "learner": 1}
+    assert train_script.cpu_plan(3, pin=True) == {"envs": [0, 1, 0], "learner": 0}
+    assert train_script.cpu_plan(2, pin=False) is None
+    assert train_script.cpu_plan(1, pin=True) is None  # one env: no subprocess
+    monkeypatch.setattr(train_script, "available_cpus", lambda: [4, 5, 6, 7])
+    assert train_script.cpu_plan(2, pin=True) == {"envs": [4, 5], "learner": 6}
+    monkeypatch.setattr(train_script, "available_cpus", lambda: None)  # not Linux
+    assert train_script.cpu_plan(2, pin=True) is None
+
+
+@pytest.mark.skipif(available_cpus() is None, reason="CPU affinity is Linux-only")
+def test_pinned_training_envs_run_on_their_cpu_and_compute_what_unpinned_ones_do():
+    config = load_hyperparams(ROOT / "agents" / "hyperparams" / "ppo.yml", ENV_ID)
+    cpu = available_cpus()[-1]
+    actions = np.random.default_rng(0).uniform(-0.2, 0.2, (30, 2, 6)).astype(np.float32)
+    runs = []
+    for cpus in ([cpu, cpu], None):
+        venv = make_vec_env(ENV_ID, 2, 4, config["env_kwargs"], residual=config["residual"],
+                            cpus=cpus)
+        if cpus:
+            assert [os.sched_getaffinity(p.pid) for p in venv.venv.processes] == [{cpu}] * 2
+        runs.append(np.array([venv.reset()] + [venv.step(a)[0] for a in actions]))
+        venv.close()
+    np.testing.assert_array_equal(runs[0], runs[1])
 
 
 def test_terrain_mix_is_drawn_from_the_seeded_rng():

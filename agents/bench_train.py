@@ -1,0 +1,86 @@
+"""Training throughput benchmark: PPO env steps per second, processes pinned to CPUs or not.
+
+    python agents/bench_train.py                 # 20 480 steps per run, 2 runs of each mode
+    python agents/bench_train.py --steps 40960 --repeats 3 --json
+
+Each run is a real ``agents/train.py`` run (the YAML's configuration, its
+subprocess envs, learner and evaluation callback) in a fresh process, written
+to a temporary folder; the figure is its ``fps_excluding_evaluation`` (env
+steps over the training wall time less the evaluation callback's, which in a
+short run is mostly its evaluations at the start and the end).  Pinned and unpinned runs alternate,
+so a shared machine's drift falls on both; compare them as ratios within one
+run of this script.  With ``--json`` the last line printed is one JSON object.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+MODES = {"pinned": [], "unpinned": ["--no-pin"]}
+
+
+def one_run(steps: int, extra: list[str], hyperparams: Path | None) -> dict[str, Any]:
+    """One ``agents/train.py`` run of ``steps`` env steps; its run.json."""
+    with tempfile.TemporaryDirectory() as folder:
+        command = [sys.executable, str(ROOT / "agents" / "train.py"), "--timesteps", str(steps),
+                   "--out", folder, "--no-progress", *extra]
+        if hyperparams is not None:
+            command += ["--hyperparams", str(hyperparams)]
+        subprocess.run(command, check=True, stdout=subprocess.DEVNULL, cwd=ROOT)
+        return json.loads((Path(folder) / "run.json").read_text())
+
+
+def run(steps: int, repeats: int, hyperparams: Path | None = None) -> dict[str, Any]:
+    """Alternate pinned and unpinned runs; the figures per mode."""
+    results: dict[str, list[dict[str, Any]]] = {mode: [] for mode in MODES}
+    for repeat in range(repeats):
+        for mode, extra in MODES.items():
+            record = one_run(steps, extra, hyperparams)
+            results[mode].append(record)
+            print(f"run {repeat + 1}/{repeats} {mode}: {record['fps_excluding_evaluation']} "
+                  "env steps/s", flush=True)
+    summary: dict[str, Any] = {"steps_per_run": steps, "repeats": repeats,
+                               "machine": results["pinned"][0]["machine"]}
+    for mode, records in results.items():
+        summary[mode] = {
+            "fps_excluding_evaluation": [r["fps_excluding_evaluation"] for r in records],
+            "cpu_pinning": records[0]["cpu_pinning"],
+        }
+    medians = {mode: statistics.median(summary[mode]["fps_excluding_evaluation"])
+               for mode in MODES}
+    summary["pinned_over_unpinned"] = round(medians["pinned"] / medians["unpinned"], 3)
+    return summary
+
+
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--steps", type=int, default=20480, help="env steps per run")
+    parser.add_argument("--repeats", type=int, default=2, help="runs of each mode")
+    parser.add_argument("--hyperparams", type=Path, help="YAML file (default: train.py's)")
+    parser.add_argument("--json", action="store_true", help="print one JSON object last")
+    args = parser.parse_args(argv)
+    if args.steps < 1 or args.repeats < 1:
+        parser.error("--steps and --repeats must be at least 1")
+    summary = run(args.steps, args.repeats, args.hyperparams)
+    print(f"\nPPO training throughput, {summary['machine']}, {args.steps} steps per run")
+    print("| mode | env steps/s (without evaluations), per run | median |")
+    print("|---|---|---|")
+    for mode in MODES:
+        fps = summary[mode]["fps_excluding_evaluation"]
+        print(f"| {mode} | {', '.join(map(str, fps))} | {statistics.median(fps)} |")
+    print(f"pinned / unpinned (medians): {summary['pinned_over_unpinned']}")
+    if args.json:
+        print(json.dumps(summary))
+    return summary
+
+
+if __name__ == "__main__":
+    main()

@@ -257,3 +257,17 @@ def test_learned_policy_names_must_match_the_model_folder():
         make_policy("sac", env, SHIPPED)
     assert isinstance(make_policy("ppo", env, SHIPPED), LearnedPolicy)
     env.close()
+
+
+@pytest.mark.slow
+def test_training_benchmark_reports_both_modes():
+    spec = importlib.util.spec_from_file_location("bench_train",
+                                                  ROOT / "agents" / "bench_train.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    summary = bench.main(["--steps", "128", "--repeats", "1"])
+    for mode in ("pinned", "unpinned"):
+        assert len(summary[mode]["fps_excluding_evaluation"]) == 1
+        assert summary[mode]["fps_excluding_evaluation"][0] > 0
+    assert summary["unpinned"]["cpu_pinning"] is None
+    assert summary["pinned_over_unpinned"] > 0

@@ -1,7 +1,7 @@
 # PPO hyperparameters, keyed by env id (read by agents/train.py; plain YAML, nothing evaluated).
 # n_timesteps and n_envs can be overridden on the command line (--timesteps, --n-envs).
 smac_gym/RockerBogie-v0: &rover
-  n_timesteps: 400000          # a 1M-step run of this config peaked near 400k (README)
+  n_timesteps: 400000          # a 1M-step run (before zero_mean) peaked near 400k (README)
   n_envs: 2                     # one subprocess env per core of the 2-core reference machine
   frame_stack: 2                # the model sees the last 2 observations (suspension rates)
   env_kwargs:
@@ -12,6 +12,9 @@ smac_gym/RockerBogie-v0: &rover
     base: uniform
     scale: 0.5                  # fractions of omega_max: up to 2 rad/s either way
     deadband: 0.04              # |action| < 0.04 keeps the uniform speed (stiff servos fight)
+    zero_mean: true             # each side's corrections sum to zero: speed is shared out among
+                                # its wheels, never taken off the side (README: "Why the step
+                                # defeats PPO here"; chosen over zero_mean: false on seeds 100-119)
   normalize:                    # SB3 VecNormalize
     norm_obs: true
     norm_reward: true

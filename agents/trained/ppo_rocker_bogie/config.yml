@@ -18,6 +18,7 @@ residual:
   base: uniform
   scale: 0.5
   deadband: 0.04
+  zero_mean: true
 normalize:
   norm_obs: true
   norm_reward: true

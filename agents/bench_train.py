@@ -7,9 +7,10 @@ Each run is a real ``agents/train.py`` run (the YAML's configuration, its
 subprocess envs, learner and evaluation callback) in a fresh process, written
 to a temporary folder; the figure is its ``fps_excluding_evaluation`` (env
 steps over the training wall time less the evaluation callback's, which in a
-short run is mostly its evaluations at the start and the end).  Pinned and unpinned runs alternate,
-so a shared machine's drift falls on both; compare them as ratios within one
-run of this script.  With ``--json`` the last line printed is one JSON object.
+short run is mostly its evaluations at the start and the end).  Pinned and
+unpinned runs alternate, so a shared machine's drift falls on both; compare
+them as ratios within one run of this script.  With ``--json`` the last line
+printed is one JSON object.
 """
 
 from __future__ import annotations

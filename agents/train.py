@@ -45,7 +45,7 @@ from smac_gym.training import (
     available_cpus,
     load_hyperparams,
     make_vec_env,
-    pin_to_cpu,
+    pinned,
     policy_kwargs,
 )
 
@@ -159,42 +159,40 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     torch.distributions.Distribution.set_default_validate_args(False)
 
     pinning = cpu_plan(config["n_envs"], not args.no_pin)
-    if pinning:
-        pin_to_cpu(pinning["learner"])
+    with pinned(pinning["learner"] if pinning else None):
+        stats = checkpoint_statistics(args.resume) if args.resume else None
+        env = make_vec_env(config["env_id"], config["n_envs"], args.seed, config["env_kwargs"],
+                           config.get("normalize"), config["frame_stack"], vec_normalize=stats,
+                           residual=config.get("residual"),
+                           cpus=pinning["envs"] if pinning else None)
+        algo = algorithm(args.algo)
+        if args.resume:
+            model = algo.load(args.resume, env=env, device="cpu", tensorboard_log=str(out / "tb"))
+        else:
+            model = algo(config.get("policy", "MlpPolicy"), env, seed=args.seed, device="cpu",
+                         policy_kwargs=policy_kwargs(config), tensorboard_log=str(out / "tb"),
+                         verbose=0, **(config.get("algo_kwargs") or {}))
+        evaluation = config.get("eval") or {}
+        callbacks = [CourseEvalCallback(
+            config["env_id"], evaluation.get("courses", [c for c in PAPER_SUITE if c[1] == "high"]),
+            evaluation.get("episodes", 2), evaluation.get("seed", 1000),
+            max(evaluation.get("freq", 20_000), 1), config["frame_stack"], out / "evaluations.json",
+            {k: v for k, v in config["env_kwargs"].items() if k not in ("terrain", "friction")},
+            config.get("residual"), verbose=1)]
+        if config.get("checkpoint_freq"):
+            callbacks.append(CheckpointCallback(
+                max(config["checkpoint_freq"] // config["n_envs"], 1), str(out / "checkpoints"),
+                name_prefix=args.algo, save_vecnormalize=True))
 
-    stats = checkpoint_statistics(args.resume) if args.resume else None
-    env = make_vec_env(config["env_id"], config["n_envs"], args.seed, config["env_kwargs"],
-                       config.get("normalize"), config["frame_stack"], vec_normalize=stats,
-                       residual=config.get("residual"),
-                       cpus=pinning["envs"] if pinning else None)
-    algo = algorithm(args.algo)
-    if args.resume:
-        model = algo.load(args.resume, env=env, device="cpu", tensorboard_log=str(out / "tb"))
-    else:
-        model = algo(config.get("policy", "MlpPolicy"), env, seed=args.seed, device="cpu",
-                     policy_kwargs=policy_kwargs(config), tensorboard_log=str(out / "tb"),
-                     verbose=0, **(config.get("algo_kwargs") or {}))
-    evaluation = config.get("eval") or {}
-    callbacks = [CourseEvalCallback(
-        config["env_id"], evaluation.get("courses", [c for c in PAPER_SUITE if c[1] == "high"]),
-        evaluation.get("episodes", 2), evaluation.get("seed", 1000),
-        max(evaluation.get("freq", 20_000), 1), config["frame_stack"], out / "evaluations.json",
-        {k: v for k, v in config["env_kwargs"].items() if k not in ("terrain", "friction")},
-        config.get("residual"), verbose=1)]
-    if config.get("checkpoint_freq"):
-        callbacks.append(CheckpointCallback(
-            max(config["checkpoint_freq"] // config["n_envs"], 1), str(out / "checkpoints"),
-            name_prefix=args.algo, save_vecnormalize=True))
-
-    started = time.perf_counter()
-    done_before = model.num_timesteps
-    remaining = max(config["n_timesteps"] - done_before, 0)
-    model.learn(remaining, callback=CallbackList(callbacks), tb_log_name=args.algo,
-                reset_num_timesteps=args.resume is None, progress_bar=not args.no_progress)
-    wall = time.perf_counter() - started
-    model.save(out / "model.zip")
-    model.get_vec_normalize_env().save(str(out / "vecnormalize.pkl"))
-    env.close()
+        started = time.perf_counter()
+        done_before = model.num_timesteps
+        remaining = max(config["n_timesteps"] - done_before, 0)
+        model.learn(remaining, callback=CallbackList(callbacks), tb_log_name=args.algo,
+                    reset_num_timesteps=args.resume is None, progress_bar=not args.no_progress)
+        wall = time.perf_counter() - started
+        model.save(out / "model.zip")
+        model.get_vec_normalize_env().save(str(out / "vecnormalize.pkl"))
+        env.close()
 
     eval_time = callbacks[0].seconds
     steps = model.num_timesteps - done_before

@@ -4,9 +4,9 @@
   mapping keyed by env id (no evaluated strings: activation functions are
   named, ``tanh`` or ``relu``);
 - `make_vec_env` builds the training vector env: subprocess envs (one per
-  core, each pinned to its core with `available_cpus`), each on a mix of
-  courses drawn from its seeded ``np_random``, ``VecNormalize`` on the
-  observations (and rewards), then ``VecFrameStack``;
+  core, each pinned to its own with `pin_to_cpu`), each on a mix of courses
+  drawn from its seeded ``np_random``, ``VecNormalize`` on the observations
+  (and rewards), then ``VecFrameStack``;
 - `CourseEvalCallback` evaluates the model being trained on fixed, seeded
   courses (the paper's obstacles) with the same `smac_gym.learned.LearnedPolicy`
   and `smac_gym.evaluation.run_episode` as the baseline evaluation, and logs
@@ -18,10 +18,11 @@ Requires the ``rl`` extra.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from functools import partial
 from pathlib import Path
 from typing import Any
@@ -91,14 +92,26 @@ def available_cpus() -> list[int] | None:
 def pin_to_cpu(cpu: int | None) -> None:
     """Keep this process on one CPU (Linux; ``None`` or elsewhere: nothing happens).
 
-    Measured on the 2-core reference machine (PPO, 2 subprocess envs): left to
-    the scheduler, a woken env often lands on the core the other env is using,
-    and PPO's throughput was 300–325 env steps/s; with each env on its own
-    core and the learner beside the last, 377–454 (README, "Training
+    Measured on the 2-core reference machine (PPO, 2 subprocess envs,
+    ``agents/bench_train.py``): left to the scheduler, a woken env often lands
+    on the core the other env is using, 312–389 env steps/s; with each env on
+    its own core and the learner beside the last, 416–424 (README, "Training
     throughput").  Pinning changes where the work runs, not what it computes.
     """
     if cpu is not None and hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {cpu})
+
+
+@contextlib.contextmanager
+def pinned(cpu: int | None) -> Iterator[None]:
+    """This process on one CPU for the duration (`pin_to_cpu`), then back where it was."""
+    previous = available_cpus()
+    pin_to_cpu(cpu)
+    try:
+        yield
+    finally:
+        if cpu is not None and previous is not None:
+            os.sched_setaffinity(0, previous)
 
 
 def make_env(env_id: str, residual: dict[str, Any] | None = None, compact_info: bool = False,

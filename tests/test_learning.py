@@ -16,7 +16,7 @@ import smac_gym  # noqa: F401
 from smac_gym.evaluation import run_episode
 from smac_gym.learned import LearnedPolicy
 from smac_gym.policies import UniformSpeedPolicy
-from smac_gym.training import available_cpus, load_hyperparams, make_vec_env
+from smac_gym.training import available_cpus, load_hyperparams, make_vec_env, pinned
 from smac_gym.wrappers import ResidualSpeedAction
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -64,10 +64,12 @@ def check_round_trip(out):
 def test_ppo_trains_saves_loads_and_resumes(tmp_path):
     out = tmp_path / "ppo"
     hyper = tiny_hyperparams(tmp_path, "ppo")
+    cpus = available_cpus()
     run = train_script.main(["--algo", "ppo", "--timesteps", "256", "--n-envs", "2", "--seed",
                              "3", "--out", str(out), "--hyperparams", str(hyper),
                              "--no-progress"])
     assert run["timesteps"] == 256 and run["fps"] > 0
+    assert available_cpus() == cpus, "training left this process pinned"
     for name in ("model.zip", "vecnormalize.pkl", "config.yml", "run.json", "evaluations.json"):
         assert (out / name).is_file(), name
     config = yaml.safe_load((out / "config.yml").read_text())
@@ -158,6 +160,16 @@ def test_cpu_plan_gives_each_env_a_cpu_and_the_learner_a_free_one(monkeypatch):
     assert train_script.cpu_plan(2, pin=True) == {"envs": [4, 5], "learner": 6}
     monkeypatch.setattr(train_script, "available_cpus", lambda: None)  # not Linux
     assert train_script.cpu_plan(2, pin=True) is None
+
+
+@pytest.mark.skipif(available_cpus() is None, reason="CPU affinity is Linux-only")
+def test_pinned_holds_this_process_on_one_cpu_then_lets_it_go():
+    cpus = available_cpus()
+    with pinned(cpus[-1]):
+        assert available_cpus() == [cpus[-1]]
+    assert available_cpus() == cpus
+    with pinned(None):
+        assert available_cpus() == cpus
 
 
 @pytest.mark.skipif(available_cpus() is None, reason="CPU affinity is Linux-only")

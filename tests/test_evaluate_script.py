@@ -52,3 +52,17 @@ def test_tiny_run_writes_every_output(tmp_path):
 def test_bad_names_are_refused(args, message):
     result = run(*args)
     assert result.returncode == 2 and message in result.stderr
+
+
+def test_step_climb_script_reports_the_front_wheels_rising_together_under_uniform_speed():
+    script = SCRIPT.parent / "step_climb.py"
+    result = subprocess.run([sys.executable, str(script), "--policies", "uniform", "ppo",
+                             "--episodes", "1", "--seed", "2"], capture_output=True, text=True,
+                            timeout=300)
+    assert result.returncode == 0, result.stderr
+    rows = {line.split("|")[1].strip(): [c.strip() for c in line.split("|")[2:-1]]
+            for line in result.stdout.splitlines() if line.startswith(("| uniform", "| ppo"))}
+    assert set(rows) == {"uniform", "ppo"}
+    seed, slip, left, right, offset, yaw = rows["uniform"]
+    assert seed == "2" and 0.1 < float(slip) < 0.4
+    assert 60 < int(left) < 120 and offset == "+0" and abs(float(yaw)) < 0.1

@@ -1,5 +1,6 @@
-# PPO residual on SMAC (`smac+ppo`): ppo.yml with one change, the policy corrects SMAC's wheel
-# speeds instead of uniform speed.  agents/trained/smac_ppo_rocker_bogie is the product of
+# PPO residual on SMAC (`smac+ppo`): ppo.yml as it was before zero_mean, with one change:
+# the policy corrects SMAC's wheel speeds instead of uniform speed.
+# agents/trained/smac_ppo_rocker_bogie is the product of
 #   python agents/train.py --algo ppo --hyperparams agents/hyperparams/smac_ppo.yml \
 #       --out agents/trained/smac_ppo_rocker_bogie --no-progress
 # Keyed by env id (read by agents/train.py --hyperparams).

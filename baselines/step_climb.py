@@ -22,6 +22,7 @@ import numpy as np
 from evaluate import model_folder  # baselines/evaluate.py, beside this script
 
 import smac_gym  # noqa: F401  (registers the environments)
+from smac_gym import metrics
 from smac_gym.evaluation import LEARNED, POLICIES, ROVERS, make_policy
 from smac_gym.geometry import WHEEL_ORDER
 
@@ -39,24 +40,21 @@ def climb(env: gym.Env, policy: Any, seed: int) -> dict[str, float]:
     """One episode on the env's course; slip per metre, the front wheels' rise steps, yaw."""
     observation, info = env.reset(seed=seed)
     start = info["wheel_centres"][_FRONTS, 2]
-    rose: list[int | None] = [None, None]
-    yaw_before, slip, step = 0.0, 0.0, 0
+    infos = []
     while True:
         action, _ = policy.predict(observation, deterministic=True)
         observation, _, terminated, truncated, info = env.step(action)
-        slip += float(np.sum(np.abs(info["slip_velocity"]))) * env.unwrapped.dt
-        for k, z in enumerate(info["wheel_centres"][_FRONTS, 2]):
-            if rose[k] is None and z > start[k] + RISE:
-                rose[k] = step
-        if rose == [None, None]:
-            yaw_before = _yaw_deg(info["base_orientation"])
-        step += 1
+        infos.append(info)
         if terminated or truncated:
             break
-    left, right = (float("nan") if r is None else float(r) for r in rose)
-    return {"slip_per_meter": slip / max(info["distance_travelled"], 1e-9),
+    heights = np.array([i["wheel_centres"][_FRONTS, 2] for i in infos])  # (steps, 2)
+    risen = heights > start + RISE
+    left, right = (float(np.argmax(col)) if col.any() else float("nan") for col in risen.T)
+    first = int(np.nanmin([left, right])) if risen.any() else len(infos)
+    yaw = _yaw_deg(infos[first - 1]["base_orientation"]) if first > 0 else float("nan")
+    return {"slip_per_meter": metrics.slip_per_meter(infos, env.unwrapped.dt),
             "left_rises": left, "right_rises": right, "right_minus_left": right - left,
-            "yaw_deg": yaw_before}
+            "yaw_deg": yaw}
 
 
 def main(argv: list[str] | None = None) -> list[dict[str, Any]]:

@@ -79,10 +79,9 @@ def residual_command(base: NDArray, residual: NDArray, scale: float,
     ``zero_mean``: each side's corrections have their mean subtracted, so the
     mean wheel speed of a side stays the base policy's (up to the clip): the
     correction shares speed out among a side's wheels, as SMAC's terrain ratios
-    do, and can neither slow a side down nor steer the rover.  It is meant
-    against the step's stalled climbs, where the wheels behind slowed as the
-    front wheel met the face; it removes some, not all (README, "Why the step
-    defeats PPO here").
+    do, and can neither slow a side down nor steer the rover.  Tried against
+    the step's stalled climbs (one front wheel 5 control steps behind the
+    other), it does not prevent them (README, "Why the step defeats PPO here").
     """
     residual = np.asarray(residual, dtype=np.float32)
     size = len(POSITIONS) if symmetric else len(WHEEL_ORDER)
@@ -133,11 +132,10 @@ class ResidualSpeedAction(gym.Wrapper):
         if not 0 <= deadband < 1:
             raise ValueError("deadband must be in [0, 1)")
         self.base = RESIDUAL_BASES[base](env)
-        self.scale = float(scale)
-        self.deadband = float(deadband)
-        self.symmetric = bool(symmetric)
-        self.zero_mean = bool(zero_mean)
-        size = len(POSITIONS) if self.symmetric else len(WHEEL_ORDER)
+        #: `residual_command`'s keyword arguments, as `LearnedPolicy` replays them.
+        self.correction = {"scale": float(scale), "deadband": float(deadband),
+                           "symmetric": bool(symmetric), "zero_mean": bool(zero_mean)}
+        size = len(POSITIONS) if symmetric else len(WHEEL_ORDER)
         self.action_space = spaces.Box(-1.0, 1.0, (size,), np.float32)
         self._base_action = np.zeros(len(WHEEL_ORDER), dtype=np.float32)
 
@@ -147,8 +145,7 @@ class ResidualSpeedAction(gym.Wrapper):
         return observation, info
 
     def step(self, action: NDArray) -> tuple[NDArray, float, bool, bool, dict[str, Any]]:
-        command = residual_command(self._base_action, action, self.scale, self.deadband,
-                                   self.symmetric, self.zero_mean)
+        command = residual_command(self._base_action, action, **self.correction)
         observation, reward, terminated, truncated, info = self.env.step(command)
         self._base_action = self.base.predict(observation)[0]
         return observation, reward, terminated, truncated, info

@@ -4,8 +4,9 @@
     python agents/bench_train.py --steps 40960 --repeats 3 --json
 
 Each run is a real ``agents/train.py`` run (the YAML's configuration, its
-subprocess envs, learner and evaluation callback) in a fresh process, written
-to a temporary folder; the figure is its ``fps_excluding_evaluation`` (env
+subprocess envs, learner and evaluation callback; without the imitation phase,
+which runs before RL in one process, ``--no-imitation``) in a fresh process,
+written to a temporary folder; the figure is its ``fps_excluding_evaluation`` (env
 steps over the training wall time less the evaluation callback's, which in a
 short run is mostly its evaluations at the start and the end).  Pinned and
 unpinned runs alternate, so a shared machine's drift falls on both; compare
@@ -32,7 +33,7 @@ def one_run(steps: int, extra: list[str], hyperparams: Path | None) -> dict[str,
     """One ``agents/train.py`` run of ``steps`` env steps; its run.json."""
     with tempfile.TemporaryDirectory() as folder:
         command = [sys.executable, str(ROOT / "agents" / "train.py"), "--timesteps", str(steps),
-                   "--out", folder, "--no-progress", *extra]
+                   "--out", folder, "--no-progress", "--no-imitation", *extra]
         if hyperparams is not None:
             command += ["--hyperparams", str(hyperparams)]
         subprocess.run(command, check=True, stdout=subprocess.DEVNULL, cwd=ROOT)
@@ -76,7 +77,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     print("|---|---|---|")
     for mode in MODES:
         fps = summary[mode]["fps_excluding_evaluation"]
-        print(f"| {mode} | {', '.join(map(str, fps))} | {statistics.median(fps)} |")
+        print(f"| {mode} | {', '.join(map(str, fps))} | {round(statistics.median(fps), 1)} |")
     print(f"pinned / unpinned (medians): {summary['pinned_over_unpinned']}")
     if args.json:
         print(json.dumps(summary))

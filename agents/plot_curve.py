@@ -84,9 +84,14 @@ def plot(run: Path, out: Path) -> Path:
                 ax.set_ylabel(label)
     axes[0, -1].legend(fontsize=8)
     seeds = config["eval"]
+    start = ""
+    if config.get("imitation") and (run / "imitation.json").is_file():
+        imitation = json.loads((run / "imitation.json").read_text())
+        start = (f"\nstep 0: after imitating the {config['imitation']['teacher']} "
+                 f"(DAgger, {len(imitation)} iterations, {imitation[-1]['samples']} states)")
     fig.suptitle(f"{learner} on {config['env_id']}: evaluation every "
                  f"{seeds['freq']} steps, seeds {seeds['seed']}–"
-                 f"{seeds['seed'] + seeds['episodes'] - 1}, deterministic", fontsize=10)
+                 f"{seeds['seed'] + seeds['episodes'] - 1}, deterministic{start}", fontsize=10)
     fig.tight_layout()
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=90)

@@ -7,13 +7,17 @@
 Hyperparameters come from ``agents/hyperparams/<algo>.yml``, keyed by env id;
 ``--timesteps``, ``--n-envs`` and ``--seed`` override them.  Training courses
 are drawn from the presets and ``random`` terrain at every reset (the
-``env_kwargs.terrain`` list), from each env's seeded RNG.  The output folder
+``env_kwargs.terrain`` list), from each env's seeded RNG.  With an
+``imitation`` entry (PPO), the actor first imitates a teacher by DAgger
+(`smac_gym.imitation`) and PPO goes on from it, its first
+``imitation.critic_warmup`` steps training the critic only.  The output folder
 receives::
 
     model.zip, vecnormalize.pkl   the final model and its observation statistics
     config.yml                    the resolved configuration
     run.json                      command line, versions, hardware, wall time, steps, fps
     evaluations.json              the evaluation callback's curve (paper's obstacles)
+    imitation.json                the DAgger iterations, with an ``imitation`` entry
     checkpoints/                  periodic checkpoints (model + statistics), for --resume
     tb/                           TensorBoard logs (tensorboard --logdir <out>/tb)
 
@@ -39,11 +43,14 @@ import yaml
 from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
 
 from smac_gym.evaluation import PAPER_SUITE
+from smac_gym.imitation import imitate
 from smac_gym.learned import ALGOS, algorithm
 from smac_gym.training import (
     CourseEvalCallback,
+    CriticWarmup,
     available_cpus,
     load_hyperparams,
+    make_env,
     make_vec_env,
     pinned,
     policy_kwargs,
@@ -67,6 +74,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--resume", type=Path, help="a checkpoint .zip to continue from; its "
                         "vecnormalize .pkl is found beside it")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--no-imitation", action="store_true", help="skip the YAML's imitation "
+                        "phase (RL from a fresh policy)")
     parser.add_argument("--no-pin", action="store_true", help="leave the processes to the "
                         "scheduler (default on Linux: each subprocess env on its own CPU, the "
                         "learner on the next free one or beside the last env)")
@@ -91,6 +100,8 @@ def resolve_config(args: argparse.Namespace) -> dict[str, Any]:
         config["n_timesteps"] = args.timesteps
     if args.n_envs is not None:
         config["n_envs"] = args.n_envs
+    if getattr(args, "no_imitation", False):
+        config.pop("imitation", None)
     config.setdefault("frame_stack", 1)
     config.setdefault("n_envs", 1)
     if args.algo == "sac" and config["frame_stack"] > 1:
@@ -142,6 +153,31 @@ def cpu_plan(n_envs: int, pin: bool) -> dict[str, Any] | None:
     return {"envs": envs, "learner": cpus[n_envs] if len(cpus) > n_envs else envs[-1]}
 
 
+def run_imitation(model: Any, config: dict[str, Any], out: Path) -> dict[str, Any]:
+    """DAgger from the config's ``imitation.teacher`` into the model's actor, before RL.
+
+    Runs in this process on one env of the training courses; writes
+    ``imitation.json`` (one record per iteration) and returns a summary.
+    """
+    settings = {k: v for k, v in config["imitation"].items() if k != "critic_warmup"}
+    if config.get("algo") != "ppo":
+        raise ValueError("imitation is supported for PPO only")
+    kwargs = dict(config["env_kwargs"])
+    if isinstance(kwargs.get("terrain"), list):
+        kwargs["terrain"] = tuple(kwargs["terrain"])
+    env = make_env(config["env_id"], **kwargs)
+    started = time.perf_counter()
+    try:
+        history = imitate(model, env, frame_stack=config["frame_stack"],
+                          residual=config.get("residual"), verbose=1, **settings)
+    finally:
+        env.close()
+    (out / "imitation.json").write_text(json.dumps(history, indent=1))
+    return {"teacher": settings["teacher"], "iterations": len(history),
+            "samples": history[-1]["samples"],
+            "wall_time_s": round(time.perf_counter() - started, 1)}
+
+
 def command_line(args: argparse.Namespace) -> list[str]:
     """The arguments this run was given (``main``'s argv, else the process's)."""
     argv = getattr(args, "argv", None)
@@ -172,6 +208,9 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
             model = algo(config.get("policy", "MlpPolicy"), env, seed=args.seed, device="cpu",
                          policy_kwargs=policy_kwargs(config), tensorboard_log=str(out / "tb"),
                          verbose=0, **(config.get("algo_kwargs") or {}))
+        imitation = None
+        if config.get("imitation") and not args.resume:
+            imitation = run_imitation(model, config, out)
         evaluation = config.get("eval") or {}
         callbacks = [CourseEvalCallback(
             config["env_id"], evaluation.get("courses", [c for c in PAPER_SUITE if c[1] == "high"]),
@@ -179,6 +218,9 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
             max(evaluation.get("freq", 20_000), 1), config["frame_stack"], out / "evaluations.json",
             {k: v for k, v in config["env_kwargs"].items() if k not in ("terrain", "friction")},
             config.get("residual"), verbose=1)]
+        warmup = (config.get("imitation") or {}).get("critic_warmup", 0)
+        if warmup:
+            callbacks.append(CriticWarmup(warmup))
         if config.get("checkpoint_freq"):
             callbacks.append(CheckpointCallback(
                 max(config["checkpoint_freq"] // config["n_envs"], 1), str(out / "checkpoints"),
@@ -203,6 +245,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
         "resumed_from": str(args.resume) if args.resume else None,
         "wall_time_s": round(wall, 1),
         "evaluation_time_s": round(eval_time, 1),
+        "imitation": imitation,
         "fps": round(steps / wall, 1),
         "fps_excluding_evaluation": round(steps / max(wall - eval_time, 1e-9), 1),
         "machine": machine(),

@@ -24,6 +24,7 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
+from smac_gym.geometry import WHEEL_ORDER
 from smac_gym.wrappers import RESIDUAL_BASES, residual_command
 
 #: SB3 algorithms a model folder may hold, by the name used in config.yml.
@@ -82,6 +83,29 @@ class ObservationNormalizer:
         return normalized.astype(np.float32)
 
 
+class ObservationStack:
+    """The last ``frame_stack`` observations side by side, oldest first, as SB3's ``VecFrameStack``.
+
+    Zeros stand before an episode's first observation.
+    """
+
+    def __init__(self, dim: int, frame_stack: int) -> None:
+        if frame_stack < 1:
+            raise ValueError("frame_stack must be at least 1")
+        self.dim = dim
+        self.stack = np.zeros(dim * frame_stack, dtype=np.float32)
+
+    def reset(self) -> None:
+        """Forget the episode: zeros before the next observation."""
+        self.stack[:] = 0.0
+
+    def push(self, observation: NDArray) -> NDArray[np.float32]:
+        """Add ``observation`` (already normalised) and return the stack (a view: copy to keep)."""
+        self.stack = np.roll(self.stack, -self.dim)
+        self.stack[-self.dim:] = observation
+        return self.stack
+
+
 class LearnedPolicy:
     """A trained SB3 model as a wheel-speed policy for one environment.
 
@@ -93,30 +117,30 @@ class LearnedPolicy:
         normalizer: the training observation statistics.
         frame_stack: how many consecutive observations the model sees.
         residual: if the model was trained through `ResidualSpeedAction`, its
-            keyword arguments (``base``, ``scale``, optional ``deadband`` and
-            ``symmetric``): the model's action then corrects the base policy's,
+            keyword arguments (``base``, ``scale``, optional ``deadband``,
+            ``symmetric`` and ``zero_mean``): the model's action then corrects the base policy's,
             exactly as in training.
     """
 
     def __init__(self, env: gym.Env, model: Any, normalizer: ObservationNormalizer,
                  frame_stack: int = 1, residual: dict[str, Any] | None = None) -> None:
-        if frame_stack < 1:
-            raise ValueError("frame_stack must be at least 1")
         self.rover = env.unwrapped
         self.model = model
         self.normalizer = normalizer
         self.frame_stack = frame_stack
         self._dim = env.observation_space.shape[0]  # type: ignore[index]
+        self._stack = ObservationStack(self._dim, frame_stack)
         expected = (self._dim * frame_stack,)
         if model.observation_space.shape != expected:
             raise ValueError(f"the model observes {model.observation_space.shape}, this env with "
                              f"frame_stack={frame_stack} gives {expected}")
-        self._stack = np.zeros(expected, dtype=np.float32)
         self._episode: object = None
         #: The base policy a residual model corrects (None: the model's action is the command).
         self.base = RESIDUAL_BASES[residual["base"]](env) if residual else None
-        #: `residual_command`'s keyword arguments (scale, deadband, symmetric).
+        #: `residual_command`'s keyword arguments (scale, deadband, symmetric, zero_mean).
         self._correction = {k: v for k, v in (residual or {}).items() if k != "base"}
+        #: The base policy's action at the last `predict` (zeros without a base).
+        self.base_action = np.zeros(len(WHEEL_ORDER), dtype=np.float32)
 
     @classmethod
     def load(cls, env: gym.Env, folder: str | Path, device: str = "cpu") -> LearnedPolicy:
@@ -142,11 +166,15 @@ class LearnedPolicy:
         started = bool(np.any(episode_start)) if episode_start is not None else False
         if started or self._episode is not self.rover.start_pose:  # type: ignore[attr-defined]
             self._episode = self.rover.start_pose  # type: ignore[attr-defined]
-            self._stack[:] = 0.0
-        self._stack = np.roll(self._stack, -self._dim)
-        self._stack[-self._dim:] = self.normalizer(observation)
-        action, _ = self.model.predict(self._stack, deterministic=deterministic)
+            self._stack.reset()
+        action, _ = self.model.predict(self._stack.push(self.normalizer(observation)),
+                                       deterministic=deterministic)
         if self.base is None:
             return np.asarray(action, dtype=np.float32), state
-        base, _ = self.base.predict(observation, episode_start=np.array([started]))
-        return residual_command(base, action, **self._correction), state
+        self.base_action, _ = self.base.predict(observation, episode_start=np.array([started]))
+        return residual_command(self.base_action, action, **self._correction), state
+
+    @property
+    def model_input(self) -> NDArray[np.float32]:
+        """What the model saw at the last `predict`: the normalised, stacked observations."""
+        return self._stack.stack.copy()

@@ -50,7 +50,7 @@ from smac_gym.wrappers import ResidualSpeedAction, TrainingInfo
 ACTIVATIONS = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU}
 #: Keys of an env id's entry in a hyperparameter file; anything else is an error.
 CONFIG_KEYS = {"n_timesteps", "n_envs", "frame_stack", "env_kwargs", "residual", "normalize",
-               "policy", "policy_kwargs", "algo_kwargs", "eval", "checkpoint_freq"}
+               "policy", "policy_kwargs", "algo_kwargs", "eval", "checkpoint_freq", "imitation"}
 
 
 def load_hyperparams(path: str | Path, env_id: str) -> dict[str, Any]:
@@ -167,6 +167,47 @@ def make_vec_env(
     else:
         venv = VecNormalize(venv, **(normalize or {"norm_obs": True, "norm_reward": False}))
     return VecFrameStack(venv, frame_stack) if frame_stack > 1 else venv
+
+
+class CriticWarmup(BaseCallback):
+    """Hold the actor (and its σ) in PPO's updates made before ``steps`` env steps: critic only.
+
+    An update runs after each rollout; it is held while fewer than ``steps``
+    env steps have been collected (with 2 × 1024-step rollouts and ``steps``
+    20 480, the first 9 updates).
+
+    After imitation the actor is good and the critic knows nothing: PPO's first
+    advantages are then mostly the critic's error, and updating the actor on
+    them moves it away from what it imitated.  The actor's parameters get no
+    gradient while held (``requires_grad`` off), so the optimiser leaves them
+    alone.
+    """
+
+    def __init__(self, steps: int, verbose: int = 0) -> None:
+        super().__init__(verbose)
+        self.steps = steps
+
+    def _actor(self) -> list[torch.nn.Parameter]:
+        policy = self.model.policy
+        return [*policy.mlp_extractor.policy_net.parameters(), *policy.action_net.parameters(),
+                policy.log_std]
+
+    def _hold(self, held: bool) -> None:
+        for parameter in self._actor():
+            parameter.requires_grad_(not held)
+
+    def _on_training_start(self) -> None:
+        self._hold(self.num_timesteps < self.steps)
+
+    def _on_rollout_end(self) -> None:
+        # runs before the update of the rollout just collected
+        self._hold(self.num_timesteps < self.steps)
+
+    def _on_training_end(self) -> None:
+        self._hold(False)
+
+    def _on_step(self) -> bool:
+        return True
 
 
 class CourseEvalCallback(BaseCallback):

@@ -42,6 +42,8 @@ def tiny_hyperparams(tmp_path, algo):
     config["checkpoint_freq"] = 128
     if algo == "ppo":
         config["algo_kwargs"].update(n_steps=64, batch_size=64, n_epochs=2)
+        if "imitation" in config:
+            config["imitation"].update(iterations=2, episodes=1, epochs=2, critic_warmup=128)
     else:
         config["algo_kwargs"].update(learning_starts=50, batch_size=32, buffer_size=1000)
     path = tmp_path / f"{algo}.yml"
@@ -76,6 +78,10 @@ def test_ppo_trains_saves_loads_and_resumes(tmp_path):
     assert config["algo"] == "ppo" and config["n_envs"] == 2 and config["n_timesteps"] == 256
     assert "stable_baselines3" in json.loads((out / "run.json").read_text())["versions"]
     assert list((out / "tb").iterdir()), "no TensorBoard log"
+    if "imitation" in config:  # the shipped recipe imitates the oracle before PPO
+        history = json.loads((out / "imitation.json").read_text())
+        assert [h["driver"] for h in history] == ["teacher", "student"]
+        assert run["imitation"]["samples"] == history[-1]["samples"] > history[0]["samples"]
     check_round_trip(out)
 
     checkpoint = out / "checkpoints" / "ppo_128_steps.zip"
@@ -86,6 +92,93 @@ def test_ppo_trains_saves_loads_and_resumes(tmp_path):
                              str(resumed), "--hyperparams", str(hyper), "--resume",
                              str(checkpoint), "--no-progress"])
     assert run["timesteps"] == 384 and run["timesteps_this_run"] == 256
+
+
+def test_residual_target_inverts_the_residual_command():
+    from smac_gym.imitation import residual_target
+    from smac_gym.wrappers import residual_command
+
+    rng = np.random.default_rng(0)
+    base = np.full(6, 0.47, np.float32)
+    teacher = np.clip(base + rng.uniform(-0.4, 0.4, (200, 6)), 0, 1).astype(np.float32)
+    for scale, deadband in ((0.5, 0.04), (0.25, 0.0)):
+        for wanted in teacher:
+            target = residual_target(wanted, base, scale, deadband)
+            got = residual_command(base, target, scale, deadband)
+            expected = np.clip(wanted, base - scale, base + scale)  # beyond the range: saturates
+            # within 10⁻³ of the range of the base, the base itself
+            np.testing.assert_allclose(got, expected, atol=1e-3 * scale + 1e-6)
+    assert not residual_target(base, base, 0.5, 0.04).any()  # the base itself: no correction
+
+
+def _tiny_ppo(env_kwargs, frame_stack=2):
+    from stable_baselines3 import PPO
+
+    residual = {"base": "uniform", "scale": 0.5, "deadband": 0.04}
+    venv = make_vec_env(ENV_ID, 1, 0, env_kwargs, {"norm_obs": True, "norm_reward": False},
+                        frame_stack, residual=residual)
+    model = PPO("MlpPolicy", venv, n_steps=64, batch_size=64, n_epochs=2, seed=0,
+                device="cpu", policy_kwargs={"log_std_init": -4.0})
+    return model, residual
+
+
+def test_imitating_the_oracle_teaches_the_hill():
+    """Two DAgger iterations on the hill: the student, from sensors alone, slips far less
+    than uniform speed there; the observation statistics are then fixed."""
+    from smac_gym.imitation import FixedRunningMeanStd, imitate
+    from smac_gym.learned import ObservationNormalizer
+
+    model, residual = _tiny_ppo({"terrain": "hill", "friction": "high"})
+    env = gym.make(ENV_ID, terrain="hill", friction="high")
+    history = imitate(model, env, "oracle", 2, residual, iterations=2, episodes=2, epochs=40)
+    assert [h["driver"] for h in history] == ["teacher", "student"]
+    vec_normalize = model.get_vec_normalize_env()
+    assert isinstance(vec_normalize.obs_rms, FixedRunningMeanStd)
+    mean = vec_normalize.obs_rms.mean.copy()
+    vec_normalize.obs_rms.update(np.ones((5, len(mean))))
+    np.testing.assert_array_equal(vec_normalize.obs_rms.mean, mean)
+
+    student = LearnedPolicy(env, model, ObservationNormalizer.from_vec_normalize(vec_normalize),
+                            2, residual)
+    learned = run_episode(env, student, seed=0)["slip_per_meter"]
+    uniform = run_episode(env, UniformSpeedPolicy(env), seed=0)["slip_per_meter"]
+    env.close()
+    assert learned < 0.5 * uniform, (learned, uniform)
+
+
+def test_imitation_refuses_what_it_cannot_imitate():
+    from smac_gym.imitation import imitate
+
+    model, residual = _tiny_ppo({"terrain": "flat"})
+    env = gym.make(ENV_ID, terrain="flat")
+    with pytest.raises(ValueError, match="valid: oracle, smac"):
+        imitate(model, env, "teacher", 2, residual)
+    with pytest.raises(ValueError, match="per-wheel corrections"):
+        imitate(model, env, "oracle", 2, {**residual, "zero_mean": True})
+    env.close()
+
+
+def test_critic_warmup_holds_the_actor_and_trains_the_critic():
+    import torch
+
+    from smac_gym.training import CriticWarmup
+
+    def parameters(model):
+        policy = model.policy
+        actor = [*policy.mlp_extractor.policy_net.parameters(),
+                 *policy.action_net.parameters(), policy.log_std]
+        critic = [*policy.mlp_extractor.value_net.parameters(), *policy.value_net.parameters()]
+        return [torch.cat([p.detach().flatten() for p in group]).clone()
+                for group in (actor, critic)]
+
+    model, _ = _tiny_ppo({"terrain": "flat"}, frame_stack=1)
+    actor, critic = parameters(model)
+    model.learn(128, callback=CriticWarmup(129))  # updates at 64 and 128 steps: critic only
+    held_actor, trained_critic = parameters(model)
+    assert torch.equal(held_actor, actor)
+    assert not torch.equal(trained_critic, critic)
+    model.learn(64, callback=CriticWarmup(129), reset_num_timesteps=False)  # at 192: both
+    assert not torch.equal(parameters(model)[0], actor)
 
 
 def test_sac_trains_saves_and_loads(tmp_path):

@@ -1,7 +1,9 @@
 # PPO hyperparameters, keyed by env id (read by agents/train.py; plain YAML, nothing evaluated).
 # n_timesteps and n_envs can be overridden on the command line (--timesteps, --n-envs).
+# The recipe: DAgger from the oracle into the actor, then PPO (README, "Learned policies").
+# PPO from scratch, the recipe before imitation: ppo_scratch.yml.
 smac_gym/RockerBogie-v0: &rover
-  n_timesteps: 400000          # a 1M-step run (before zero_mean) peaked near 400k (README)
+  n_timesteps: 200000           # PPO's env steps, after the imitation
   n_envs: 2                     # one subprocess env per core of the 2-core reference machine
   frame_stack: 2                # the model sees the last 2 observations (suspension rates)
   env_kwargs:
@@ -12,10 +14,17 @@ smac_gym/RockerBogie-v0: &rover
     base: uniform
     scale: 0.5                  # fractions of omega_max: up to 2 rad/s either way
     deadband: 0.04              # |action| < 0.04 keeps the uniform speed (stiff servos fight)
-    zero_mean: true             # each side's corrections sum to zero: speed is shared out among
-                                # its wheels, never taken off the side (README: "Why the step
-                                # defeats PPO here"; chosen over zero_mean: false on seeds 100-119)
-  normalize:                    # SB3 VecNormalize
+  imitation:                    # smac_gym.imitation: DAgger, before PPO, on the same courses
+    teacher: oracle             # labels from SMAC's controller fed the true terrain (training only)
+    iterations: 5               # the first driven by the teacher, the rest by the student
+    episodes: 30                # per iteration, seeds 5000, 5001, ...
+    epochs: 30                  # the actor's fit after each iteration (MSE on its mean action)
+    learning_rate: 1.0e-3
+    batch_size: 256
+    seed: 5000
+    critic_warmup: 20480        # PPO's updates before 20 480 env steps (the first 9) train the
+                                # critic only: the actor is held
+  normalize:                    # SB3 VecNormalize (observation statistics fixed by the imitation)
     norm_obs: true
     norm_reward: true
     clip_obs: 10.0
@@ -24,15 +33,14 @@ smac_gym/RockerBogie-v0: &rover
   policy_kwargs:
     net_arch: {pi: [64, 64], vf: [64, 64]}
     activation_fn: tanh
-    log_std_init: -3.0          # sigma 0.05 of the correction range (0.1 rad/s) to start with
+    log_std_init: -4.0          # sigma 0.018 of the correction range (0.04 rad/s): noise of
+                                # 0.04 rad/s left uniform speed's step climb clean, 0.1 did not
   algo_kwargs:
     n_steps: 1024               # per env: 2048 transitions per update
     batch_size: 256
     n_epochs: 10
-    learning_rate: 2.0e-4
-    target_kl: 0.02             # stop an update's epochs early past 1.5 x this: with sigma ~0.04
-                                # the unconstrained updates clipped half the samples and the
-                                # step-course slip jumped back above uniform's
+    learning_rate: 5.0e-5       # fine-tuning: a quarter of the from-scratch rate
+    target_kl: 0.02
     gamma: 0.95                 # slip and energy are paid at once: a short horizon (1 s)
     gae_lambda: 0.9
     clip_range: 0.2
@@ -43,6 +51,6 @@ smac_gym/RockerBogie-v0: &rover
     episodes: 2
     seed: 1000
     freq: 25000
-  checkpoint_freq: 100000
+  checkpoint_freq: 50000
 
 smac_gym/Crab-v0: *rover

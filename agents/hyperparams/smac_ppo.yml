@@ -1,11 +1,11 @@
-# PPO residual on SMAC (`smac+ppo`): ppo.yml as it was before zero_mean, with one change:
+# PPO residual on SMAC (`smac+ppo`): ppo_scratch.yml as it was before zero_mean, with one change:
 # the policy corrects SMAC's wheel speeds instead of uniform speed.
 # agents/trained/smac_ppo_rocker_bogie is the product of
 #   python agents/train.py --algo ppo --hyperparams agents/hyperparams/smac_ppo.yml \
 #       --out agents/trained/smac_ppo_rocker_bogie --no-progress
 # Keyed by env id (read by agents/train.py --hyperparams).
 smac_gym/RockerBogie-v0: &rover
-  n_timesteps: 400000          # as ppo.yml
+  n_timesteps: 400000          # as ppo_scratch.yml
   n_envs: 2                     # one subprocess env per core of the 2-core reference machine
   frame_stack: 2                # the model sees the last 2 observations (suspension rates)
   env_kwargs:

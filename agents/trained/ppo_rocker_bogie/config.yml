@@ -2,7 +2,7 @@ algo: ppo
 env_id: smac_gym/RockerBogie-v0
 seed: 0
 hyperparams_file: agents/hyperparams/ppo.yml
-n_timesteps: 400000
+n_timesteps: 200000
 n_envs: 2
 frame_stack: 2
 env_kwargs:
@@ -18,7 +18,15 @@ residual:
   base: uniform
   scale: 0.5
   deadband: 0.04
-  zero_mean: true
+imitation:
+  teacher: oracle
+  iterations: 5
+  episodes: 30
+  epochs: 30
+  learning_rate: 0.001
+  batch_size: 256
+  seed: 5000
+  critic_warmup: 20480
 normalize:
   norm_obs: true
   norm_reward: true
@@ -34,12 +42,12 @@ policy_kwargs:
     - 64
     - 64
   activation_fn: tanh
-  log_std_init: -3.0
+  log_std_init: -4.0
 algo_kwargs:
   n_steps: 1024
   batch_size: 256
   n_epochs: 10
-  learning_rate: 0.0002
+  learning_rate: 5.0e-05
   target_kl: 0.02
   gamma: 0.95
   gae_lambda: 0.9
@@ -57,4 +65,4 @@ eval:
   episodes: 2
   seed: 1000
   freq: 25000
-checkpoint_freq: 100000
+checkpoint_freq: 50000

@@ -90,25 +90,34 @@ class ImitationData:
         return len(self.inputs)
 
 
+@dataclass
+class _Episode:
+    """One imitation episode: what was observed, what the student saw, the teacher's labels."""
+
+    observations: list[NDArray] = field(default_factory=list)
+    inputs: list[NDArray[np.float32]] = field(default_factory=list)
+    labels: list[NDArray[np.float32]] = field(default_factory=list)
+    total: float = 0.0
+
+
 def _episode(env: gym.Env, seed: int, student: LearnedPolicy, teacher: Any, drive: str,
-             label: Callable[[NDArray, NDArray], NDArray]) -> tuple[list, list, float]:
-    """One episode: raw observations, labels and the return; ``drive`` is who acts."""
+             label: Callable[[NDArray, NDArray], NDArray]) -> _Episode:
+    """Play one episode, ``drive`` ("teacher" or "student") acting, the teacher labelling."""
     observation, _ = env.reset(seed=seed)
-    observations, labels, total, start = [], [], 0.0, True
+    episode, start = _Episode(), True
     while True:
         episode_start = np.array([start])
         action, _ = student.predict(observation, episode_start=episode_start)
         wanted, _ = teacher.predict(observation, episode_start=episode_start)
-        observations.append(observation)
-        labels.append(label(np.asarray(wanted), student.base_action))
-        if drive == "student":
-            observations[-1] = student.model_input
+        episode.observations.append(np.asarray(observation, dtype=np.float64))
+        episode.inputs.append(student.model_input)
+        episode.labels.append(label(np.asarray(wanted), student.base_action))
         observation, reward, terminated, truncated, _ = env.step(
             action if drive == "student" else wanted)
-        total += float(reward)
+        episode.total += float(reward)
         start = False
         if terminated or truncated:
-            return observations, labels, total
+            return episode
 
 
 def fit_actor(policy: Any, data: ImitationData, epochs: int, learning_rate: float,
@@ -195,40 +204,33 @@ def imitate(model: Any, env: gym.Env, teacher: str, frame_stack: int,
     for iteration in range(iterations):
         started = time.perf_counter()
         drive = "teacher" if iteration == 0 else "student"
-        returns = []
-        for _ in range(episodes):
-            observations, labels, total = _episode(env, next_seed, student, guide, drive, label)
-            next_seed += 1
-            returns.append(total)
-            data.targets += labels
-            if drive == "student":
-                data.inputs += observations
-            else:
-                data.inputs += [np.asarray(o, dtype=np.float64) for o in observations]
-                data.inputs.append(None)  # type: ignore[arg-type]  # an episode's end
-        if iteration == 0:  # statistics of the teacher's states, then the stacked inputs
-            states = np.array([o for o in data.inputs if o is not None])
+        played = [_episode(env, next_seed + k, student, guide, drive, label)
+                  for k in range(episodes)]
+        next_seed += episodes
+        if iteration == 0:
+            # the observation statistics of the teacher's states; the student's inputs from them
+            states = np.concatenate([e.observations for e in played])
             vec_normalize.obs_rms = FixedRunningMeanStd(states.mean(0), states.var(0),
                                                         len(states))
             student.normalizer = ObservationNormalizer.from_vec_normalize(vec_normalize)
-            data.inputs = _stacked(data.inputs, student.normalizer, dim, frame_stack)
+            for e in played:
+                e.inputs = _stacked(e.observations, student.normalizer, dim, frame_stack)
+        for e in played:
+            data.inputs += e.inputs
+            data.targets += e.labels
         loss = fit_actor(model.policy, data, epochs, learning_rate, batch_size, seed + iteration)
+        mean_return = float(np.mean([e.total for e in played]))
         history.append({"iteration": iteration, "driver": drive, "samples": len(data),
-                        "loss": loss, "return": float(np.mean(returns)),
+                        "loss": loss, "return": mean_return,
                         "seconds": round(time.perf_counter() - started, 1)})
         if verbose:
-            print(f"imitation {iteration}: {drive} drove, mean return {np.mean(returns):.2f}, "
+            print(f"imitation {iteration}: {drive} drove, mean return {mean_return:.2f}, "
                   f"{len(data)} samples, loss {loss:.5f}")
     return history
 
 
-def _stacked(observations: list, normalizer: ObservationNormalizer, dim: int,
+def _stacked(observations: list[NDArray], normalizer: ObservationNormalizer, dim: int,
              frame_stack: int) -> list[NDArray[np.float32]]:
-    """Raw teacher-driven observations (None between episodes) as the student's inputs."""
-    stack, inputs = ObservationStack(dim, frame_stack), []
-    for observation in observations:
-        if observation is None:
-            stack.reset()
-        else:
-            inputs.append(stack.push(normalizer(observation)).copy())
-    return inputs
+    """One episode's raw observations as the student's inputs (normalised, stacked)."""
+    stack = ObservationStack(dim, frame_stack)
+    return [stack.push(normalizer(observation)).copy() for observation in observations]

@@ -10,7 +10,9 @@ oracle (``--policies ppo``, ``sac``, ``smac+ppo`` or ``smac+sac`` adds a
 learned policy: the model in ``agents/trained/<name>_<rover>``, ``+`` written
 ``_``, or ``--model PATH``, a folder written by ``agents/train.py``), and
 writes to ``--out``: ``summary.json`` / ``.csv`` / ``.md`` (the table, also
-printed), ``run.json`` (command line, seeds, versions) and the
+printed), ``episodes.csv`` (every episode's metrics, by seed: policies on the
+same course and seed drove the same ground), ``run.json`` (command line, seeds,
+versions) and the
 figures: profiled vs true wheel paths (paper Fig. 5), wheel centres against
 time (Fig. 6), commanded vs ideal wheel speeds (Fig. 7), belief snapshots
 (Fig. 3) and slip/energy bars.  Metrics: see `smac_gym.metrics`.  The same
@@ -123,6 +125,14 @@ def write_outputs(out: Path, rows: list[dict[str, Any]], traces: dict[tuple, Tra
         writer.writeheader()
         writer.writerows({k: ("" if r[k] is None else r[k]) for k in keys} for r in rows)
     (out / "summary.md").write_text(format_table(rows) + "\n")
+    episode_keys = ["rover", "policy", "terrain", "friction", "seed", *METRICS]
+    with open(out / "episodes.csv", "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=episode_keys)
+        writer.writeheader()
+        for r in rows:
+            for episode in r["per_episode"]:
+                writer.writerow({**{k: r[k] for k in episode_keys[:4]},
+                                 **{k: episode[k] for k in episode_keys[4:]}})
     (out / "run.json").write_text(json.dumps(run, indent=2))
     figures = [plots.slip_energy_bars(rows, out / "slip_energy.png")]
     smac = [t for (p, *_), t in traces.items() if p == "smac"]
@@ -179,7 +189,7 @@ def main(argv: list[str] | None = None) -> None:
     }
     figures = write_outputs(args.out, rows, traces, run)
     print("\n" + format_table(rows))
-    print(f"\nwrote {args.out}/summary.json, summary.csv, summary.md, run.json and "
+    print(f"\nwrote {args.out}/summary.json, summary.csv, summary.md, episodes.csv, run.json and "
           f"{len(figures)} figures ({run['wall_time_s']} s)")
 
 

@@ -185,7 +185,8 @@ def evaluate(
     ``model``: the model folder of a learned policy (see `make_policy`).
     Returns the summary row (each metric's mean over the episodes where it
     applies, and its 95 % CI as ``<metric>_ci95``; ``None`` where it never
-    applies) and, with ``trace``, the trace of the first episode.
+    applies; ``per_episode``: each episode's ``seed`` and metrics) and, with
+    ``trace``, the trace of the first episode.
     """
     env = gym.make(ROVERS[rover], terrain=terrain, friction=friction)
     policy = make_policy(policy_name, env, model)
@@ -199,6 +200,7 @@ def evaluate(
         values = [r[key] for r in results]
         row[key] = _mean(values)
         row[f"{key}_ci95"] = _ci(values)
+    row["per_episode"] = [{"seed": seed + k, **r} for k, r in enumerate(results)]
     return row, recorded
 
 

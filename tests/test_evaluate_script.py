@@ -1,5 +1,6 @@
 """baselines/evaluate.py, headless, on a tiny configuration."""
 
+import csv
 import json
 import os
 import subprocess
@@ -34,6 +35,12 @@ def test_tiny_run_writes_every_output(tmp_path):
     header = (out / "summary.csv").read_text().splitlines()[0].split(",")
     assert KEYS <= set(header)
     assert (out / "summary.md").read_text().startswith("| policy |")
+    with open(out / "episodes.csv") as f:
+        episodes = list(csv.DictReader(f))
+    assert [(e["policy"], e["seed"]) for e in episodes] == [
+        ("uniform", "0"), ("uniform", "1"), ("smac", "0"), ("smac", "1")]
+    smac_slip = [float(e["slip_per_meter"]) for e in episodes if e["policy"] == "smac"]
+    assert rows[1]["slip_per_meter"] == pytest.approx(sum(smac_slip) / 2)
     record = json.loads((out / "run.json").read_text())
     assert "--episodes" in record["command"] and "pybullet" in record["versions"]
     for name in ("slip_energy.png", "fig5_wheel_paths.png", "fig6_wheel_xz_time.png",

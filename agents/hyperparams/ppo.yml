@@ -16,7 +16,8 @@ smac_gym/RockerBogie-v0: &rover
     deadband: 0.04              # |action| < 0.04 keeps the uniform speed (stiff servos fight)
   imitation:                    # smac_gym.imitation: DAgger, before PPO, on the same courses
     teacher: oracle             # labels from SMAC's controller fed the true terrain (training only)
-    iterations: 5               # the first driven by the teacher, the rest by the student
+    iterations: 8               # the first driven by the teacher, the rest by the student;
+                                # 8 chosen over 5 and 12 on seeds 100-119 (README)
     episodes: 30                # per iteration, seeds 5000, 5001, ...
     epochs: 30                  # the actor's fit after each iteration (MSE on its mean action)
     learning_rate: 1.0e-3

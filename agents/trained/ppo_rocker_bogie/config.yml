@@ -20,7 +20,7 @@ residual:
   deadband: 0.04
 imitation:
   teacher: oracle
-  iterations: 5
+  iterations: 8
   episodes: 30
   epochs: 30
   learning_rate: 0.001

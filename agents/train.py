@@ -49,6 +49,7 @@ from smac_gym.training import (
     CourseEvalCallback,
     CriticWarmup,
     available_cpus,
+    course_kwargs,
     load_hyperparams,
     make_env,
     make_vec_env,
@@ -162,10 +163,7 @@ def run_imitation(model: Any, config: dict[str, Any], out: Path) -> dict[str, An
     settings = {k: v for k, v in config["imitation"].items() if k != "critic_warmup"}
     if config.get("algo") != "ppo":
         raise ValueError("imitation is supported for PPO only")
-    kwargs = dict(config["env_kwargs"])
-    if isinstance(kwargs.get("terrain"), list):
-        kwargs["terrain"] = tuple(kwargs["terrain"])
-    env = make_env(config["env_id"], **kwargs)
+    env = make_env(config["env_id"], **course_kwargs(config["env_kwargs"]))
     started = time.perf_counter()
     try:
         history = imitate(model, env, frame_stack=config["frame_stack"],

@@ -107,6 +107,7 @@ def _episode(env: gym.Env, seed: int, student: LearnedPolicy, teacher: Any, driv
     episode, start = _Episode(), True
     while True:
         episode_start = np.array([start])
+        # the student predicts whoever drives: its stack and base policy follow the episode
         action, _ = student.predict(observation, episode_start=episode_start)
         wanted, _ = teacher.predict(observation, episode_start=episode_start)
         episode.observations.append(np.asarray(observation, dtype=np.float64))

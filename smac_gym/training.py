@@ -127,6 +127,15 @@ def make_env(env_id: str, residual: dict[str, Any] | None = None, compact_info: 
     return TrainingInfo(env) if compact_info else env
 
 
+def course_kwargs(env_kwargs: dict[str, Any]) -> dict[str, Any]:
+    """A config's ``env_kwargs`` for ``gym.make``: a YAML list of terrains becomes the tuple
+    the env draws one course from at each reset."""
+    kwargs = dict(env_kwargs)
+    if isinstance(kwargs.get("terrain"), list):
+        kwargs["terrain"] = tuple(kwargs["terrain"])
+    return kwargs
+
+
 def _training_env(rank: int, seed: int, cpu: int | None, env_id: str,
                   residual: dict[str, Any] | None, kwargs: dict[str, Any]) -> gym.Env:
     """Env ``rank`` of the training vector env (runs in its subprocess)."""
@@ -151,9 +160,7 @@ def make_vec_env(
     ``cpus[k % len(cpus)]`` (see `pin_to_cpu`); None leaves them to the
     scheduler.
     """
-    kwargs = dict(env_kwargs)
-    if isinstance(kwargs.get("terrain"), list):
-        kwargs["terrain"] = tuple(kwargs["terrain"])
+    kwargs = course_kwargs(env_kwargs)
     if n_envs > 1:
         env_fns = [partial(_training_env, k, seed, cpus[k % len(cpus)] if cpus else None,
                            env_id, residual, kwargs) for k in range(n_envs)]

@@ -101,7 +101,7 @@ def resolve_config(args: argparse.Namespace) -> dict[str, Any]:
         config["n_timesteps"] = args.timesteps
     if args.n_envs is not None:
         config["n_envs"] = args.n_envs
-    if getattr(args, "no_imitation", False):
+    if args.no_imitation:
         config.pop("imitation", None)
     config.setdefault("frame_stack", 1)
     config.setdefault("n_envs", 1)

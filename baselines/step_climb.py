@@ -7,7 +7,7 @@ Per seed (the evaluation's seeds, high friction), prints the slip per metre of
 the episode, the control step at which each front wheel centre first rose
 3 mm above its start height, the difference (right minus left; 0 = together)
 and the body's yaw (degrees) the step before the first front wheel rose.
-README, "Why the step defeats PPO here", reads this table.
+README, "PPO from scratch, and why the step defeated it", reads this table.
 """
 
 from __future__ import annotations

@@ -121,6 +121,12 @@ def _episode(env: gym.Env, seed: int, student: LearnedPolicy, teacher: Any, driv
             return episode
 
 
+def actor_layers(policy: Any) -> list[torch.nn.Parameter]:
+    """The parameters of an SB3 ``ActorCriticPolicy``'s actor: its own MLP and the action head
+    (not the exploration σ, not the shared or critic layers)."""
+    return [*policy.mlp_extractor.policy_net.parameters(), *policy.action_net.parameters()]
+
+
 def fit_actor(policy: Any, data: ImitationData, epochs: int, learning_rate: float,
               batch_size: int, seed: int) -> float:
     """Fit the actor's mean action to the labels (MSE, Adam); returns the last epoch's loss.
@@ -130,8 +136,7 @@ def fit_actor(policy: Any, data: ImitationData, epochs: int, learning_rate: floa
     """
     inputs = torch.as_tensor(np.array(data.inputs))
     targets = torch.as_tensor(np.array(data.targets))
-    actor = [*policy.mlp_extractor.policy_net.parameters(), *policy.action_net.parameters()]
-    optimizer = torch.optim.Adam(actor, lr=learning_rate)
+    optimizer = torch.optim.Adam(actor_layers(policy), lr=learning_rate)
     generator = torch.Generator().manual_seed(seed)
     loss_sum = 0.0
     for _ in range(epochs):

@@ -100,7 +100,7 @@ class ObservationStack:
         self.stack[:] = 0.0
 
     def push(self, observation: NDArray) -> NDArray[np.float32]:
-        """Add ``observation`` (already normalised) and return the stack (a view: copy to keep)."""
+        """Add ``observation`` (already normalised); returns the stack itself (copy to keep)."""
         self.stack = np.roll(self.stack, -self.dim)
         self.stack[-self.dim:] = observation
         return self.stack

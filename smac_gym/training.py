@@ -43,6 +43,7 @@ from stable_baselines3.common.vec_env import (
 
 import smac_gym  # noqa: F401  (registers the environments, also in subprocesses)
 from smac_gym.evaluation import run_episode
+from smac_gym.imitation import actor_layers
 from smac_gym.learned import LearnedPolicy, ObservationNormalizer
 from smac_gym.wrappers import ResidualSpeedAction, TrainingInfo
 
@@ -194,13 +195,8 @@ class CriticWarmup(BaseCallback):
         super().__init__(verbose)
         self.steps = steps
 
-    def _actor(self) -> list[torch.nn.Parameter]:
-        policy = self.model.policy
-        return [*policy.mlp_extractor.policy_net.parameters(), *policy.action_net.parameters(),
-                policy.log_std]
-
     def _hold(self, held: bool) -> None:
-        for parameter in self._actor():
+        for parameter in [*actor_layers(self.model.policy), self.model.policy.log_std]:
             parameter.requires_grad_(not held)
 
     def _on_training_start(self) -> None:

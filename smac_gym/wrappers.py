@@ -81,7 +81,7 @@ def residual_command(base: NDArray, residual: NDArray, scale: float,
     correction shares speed out among a side's wheels, as SMAC's terrain ratios
     do, and can neither slow a side down nor steer the rover.  Tried against
     the step's stalled climbs (one front wheel 5 control steps behind the
-    other), it does not prevent them (README, "Why the step defeats PPO here").
+    other), it does not prevent them (README, "PPO from scratch, and why the step defeated it").
     """
     residual = np.asarray(residual, dtype=np.float32)
     size = len(POSITIONS) if symmetric else len(WHEEL_ORDER)

@@ -1,16 +1,21 @@
-"""Training throughput benchmark: PPO env steps per second, processes pinned to CPUs or not.
+"""Training throughput benchmark: PPO env steps per second, by how the processes wait.
 
     python agents/bench_train.py                 # 20 480 steps per run, 2 runs of each mode
     python agents/bench_train.py --steps 40960 --repeats 3 --json
+
+Three modes: ``spinning`` (train.py's default on Linux: each env process on
+its own CPU, and processes alone on a CPU busy-wait, `smac_gym.vec_env`),
+``pinned`` (the same CPUs, every process sleeping while it waits,
+``--no-spin``) and ``unpinned`` (left to the scheduler, ``--no-pin``).
 
 Each run is a real ``agents/train.py`` run (the YAML's configuration, its
 subprocess envs, learner and evaluation callback; without the imitation phase,
 which runs before RL in one process, ``--no-imitation``) in a fresh process,
 written to a temporary folder; the figure is its ``fps_excluding_evaluation`` (env
 steps over the training wall time less the evaluation callback's, which in a
-short run is mostly its evaluations at the start and the end).  Pinned and
-unpinned runs alternate, so a shared machine's drift falls on both; compare
-them as ratios within one run of this script.  With ``--json`` the last line
+short run is mostly its evaluations at the start and the end).  The modes
+alternate run by run, so a shared machine's drift falls on all of them;
+compare them as ratios within one run of this script.  With ``--json`` the last line
 printed is one JSON object.
 """
 
@@ -26,7 +31,7 @@ from pathlib import Path
 from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
-MODES = {"pinned": [], "unpinned": ["--no-pin"]}
+MODES = {"spinning": [], "pinned": ["--no-spin"], "unpinned": ["--no-pin"]}
 
 
 def one_run(steps: int, extra: list[str], hyperparams: Path | None) -> dict[str, Any]:
@@ -41,7 +46,7 @@ def one_run(steps: int, extra: list[str], hyperparams: Path | None) -> dict[str,
 
 
 def run(steps: int, repeats: int, hyperparams: Path | None = None) -> dict[str, Any]:
-    """Alternate pinned and unpinned runs; the figures per mode."""
+    """Alternate the modes' runs; the figures per mode."""
     results: dict[str, list[dict[str, Any]]] = {mode: [] for mode in MODES}
     for repeat in range(repeats):
         for mode, extra in MODES.items():
@@ -50,15 +55,17 @@ def run(steps: int, repeats: int, hyperparams: Path | None = None) -> dict[str, 
             print(f"run {repeat + 1}/{repeats} {mode}: {record['fps_excluding_evaluation']} "
                   "env steps/s", flush=True)
     summary: dict[str, Any] = {"steps_per_run": steps, "repeats": repeats,
-                               "machine": results["pinned"][0]["machine"]}
+                               "machine": results["unpinned"][0]["machine"]}
     for mode, records in results.items():
         summary[mode] = {
             "fps_excluding_evaluation": [r["fps_excluding_evaluation"] for r in records],
             "cpu_pinning": records[0]["cpu_pinning"],
+            "busy_wait": records[0]["busy_wait"],
         }
     medians = {mode: statistics.median(summary[mode]["fps_excluding_evaluation"])
                for mode in MODES}
-    summary["pinned_over_unpinned"] = round(medians["pinned"] / medians["unpinned"], 3)
+    summary["over_unpinned"] = {mode: round(medians[mode] / medians["unpinned"], 3)
+                                for mode in MODES if mode != "unpinned"}
     return summary
 
 
@@ -78,7 +85,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     for mode in MODES:
         fps = summary[mode]["fps_excluding_evaluation"]
         print(f"| {mode} | {', '.join(map(str, fps))} | {round(statistics.median(fps), 1)} |")
-    print(f"pinned / unpinned (medians): {summary['pinned_over_unpinned']}")
+    print("medians over unpinned's: " + ", ".join(f"{mode} {ratio}" for mode, ratio
+                                                  in summary["over_unpinned"].items()))
     if args.json:
         print(json.dumps(summary))
     return summary

@@ -48,14 +48,13 @@ from smac_gym.learned import ALGOS, algorithm
 from smac_gym.training import (
     CourseEvalCallback,
     CriticWarmup,
-    available_cpus,
     course_kwargs,
     load_hyperparams,
     make_env,
     make_vec_env,
-    pinned,
     policy_kwargs,
 )
+from smac_gym.vec_env import available_cpus, pinned
 
 ROOT = Path(__file__).resolve().parents[1]
 HYPERPARAMS = ROOT / "agents" / "hyperparams"
@@ -80,6 +79,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--no-pin", action="store_true", help="leave the processes to the "
                         "scheduler (default on Linux: each subprocess env on its own CPU, the "
                         "learner on the next free one or beside the last env)")
+    parser.add_argument("--no-spin", action="store_true", help="pinned processes sleep while "
+                        "they wait (default: those alone on a CPU busy-wait; smac_gym.vec_env)")
     args = parser.parse_args(argv)
     if args.out is None:
         rover = args.env_id.split("/")[-1].split("-")[0].lower()
@@ -198,7 +199,9 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
         env = make_vec_env(config["env_id"], config["n_envs"], args.seed, config["env_kwargs"],
                            config.get("normalize"), config["frame_stack"], vec_normalize=stats,
                            residual=config.get("residual"),
-                           cpus=pinning["envs"] if pinning else None)
+                           cpus=pinning["envs"] if pinning else None,
+                           learner_cpu=pinning["learner"] if pinning else None,
+                           spin=not args.no_spin)
         algo = algorithm(args.algo)
         if args.resume:
             model = algo.load(args.resume, env=env, device="cpu", tensorboard_log=str(out / "tb"))
@@ -249,6 +252,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
         "machine": machine(),
         "torch_threads": torch.get_num_threads(),
         "cpu_pinning": pinning,
+        "busy_wait": bool(pinning) and not args.no_spin,
         "versions": {name: metadata.version(name) for name in
                      ("smac_gym", "stable_baselines3", "torch", "gymnasium", "pybullet",
                       "numpy")},

@@ -4,7 +4,7 @@
   mapping keyed by env id (no evaluated strings: activation functions are
   named, ``tanh`` or ``relu``);
 - `make_vec_env` builds the training vector env: subprocess envs (one per
-  core, each pinned to its own with `pin_to_cpu`), each on a mix of courses
+  core, each pinned to its own, `smac_gym.vec_env`), each on a mix of courses
   drawn from its seeded ``np_random``, ``VecNormalize`` on the observations
   (and rewards), then ``VecFrameStack``;
 - `CourseEvalCallback` evaluates the model being trained on fixed, seeded
@@ -18,11 +18,9 @@ Requires the ``rl`` extra.
 
 from __future__ import annotations
 
-import contextlib
 import json
-import os
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from functools import partial
 from pathlib import Path
 from typing import Any
@@ -45,6 +43,7 @@ import smac_gym  # noqa: F401  (registers the environments, also in subprocesses
 from smac_gym.evaluation import run_episode
 from smac_gym.imitation import actor_layers
 from smac_gym.learned import LearnedPolicy, ObservationNormalizer
+from smac_gym.vec_env import PinnedSubprocVecEnv
 from smac_gym.wrappers import ResidualSpeedAction, TrainingInfo
 
 #: Activation functions a hyperparameter file may name.
@@ -83,38 +82,6 @@ def policy_kwargs(config: dict[str, Any]) -> dict[str, Any]:
     return kwargs
 
 
-def available_cpus() -> list[int] | None:
-    """The CPUs this process may run on (Linux), else None (no pinning possible)."""
-    if not hasattr(os, "sched_getaffinity"):
-        return None
-    return sorted(os.sched_getaffinity(0))
-
-
-def pin_to_cpu(cpu: int | None) -> None:
-    """Keep this process on one CPU (Linux; ``None`` or elsewhere: nothing happens).
-
-    Measured on the 2-core reference machine (PPO, 2 subprocess envs,
-    ``agents/bench_train.py``): left to the scheduler, a woken env often lands
-    on the core the other env is using, 312–389 env steps/s; with each env on
-    its own core and the learner beside the last, 416–424 (README, "Training
-    throughput").  Pinning changes where the work runs, not what it computes.
-    """
-    if cpu is not None and hasattr(os, "sched_setaffinity"):
-        os.sched_setaffinity(0, {cpu})
-
-
-@contextlib.contextmanager
-def pinned(cpu: int | None) -> Iterator[None]:
-    """This process on one CPU for the duration (`pin_to_cpu`), then back where it was."""
-    previous = available_cpus()
-    pin_to_cpu(cpu)
-    try:
-        yield
-    finally:
-        if cpu is not None and previous is not None:
-            os.sched_setaffinity(0, previous)
-
-
 def make_env(env_id: str, residual: dict[str, Any] | None = None, compact_info: bool = False,
              **kwargs: Any) -> gym.Env:
     """``gym.make`` (this module imports smac_gym, so subprocesses know the ids), wrapped.
@@ -137,10 +104,9 @@ def course_kwargs(env_kwargs: dict[str, Any]) -> dict[str, Any]:
     return kwargs
 
 
-def _training_env(rank: int, seed: int, cpu: int | None, env_id: str,
-                  residual: dict[str, Any] | None, kwargs: dict[str, Any]) -> gym.Env:
+def _training_env(rank: int, seed: int, env_id: str, residual: dict[str, Any] | None,
+                  kwargs: dict[str, Any]) -> gym.Env:
     """Env ``rank`` of the training vector env (runs in its subprocess)."""
-    pin_to_cpu(cpu)
     env = make_env(env_id, residual, compact_info=True, **kwargs)
     env.action_space.seed(seed + rank)  # as SB3's make_vec_env; the env is seeded at reset
     return Monitor(env)
@@ -150,7 +116,7 @@ def make_vec_env(
     env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any],
     normalize: dict[str, Any] | None = None, frame_stack: int = 1,
     vec_normalize: str | Path | None = None, residual: dict[str, Any] | None = None,
-    cpus: Sequence[int] | None = None,
+    cpus: Sequence[int] | None = None, learner_cpu: int | None = None, spin: bool = True,
 ) -> VecEnv:
     """The training env: ``VecFrameStack(VecNormalize(SubprocVecEnv(Monitor(env) × n_envs)))``.
 
@@ -158,16 +124,22 @@ def make_vec_env(
     With one env, no subprocess (``DummyVecEnv``).  ``vec_normalize``: a saved
     ``vecnormalize.pkl`` whose statistics to continue from (resuming).
     ``residual``: see `make_env`.  ``cpus``: subprocess env ``k`` is pinned to
-    ``cpus[k % len(cpus)]`` (see `pin_to_cpu`); None leaves them to the
-    scheduler.
+    ``cpus[k % len(cpus)]``, and ``learner_cpu`` names the calling process's
+    CPU: where a CPU is free, processes busy-wait rather than sleep (``spin``;
+    see `smac_gym.vec_env.PinnedSubprocVecEnv`).  ``cpus`` None leaves the
+    processes to the scheduler (SB3's ``SubprocVecEnv``).
     """
     kwargs = course_kwargs(env_kwargs)
     if n_envs > 1:
-        env_fns = [partial(_training_env, k, seed, cpus[k % len(cpus)] if cpus else None,
-                           env_id, residual, kwargs) for k in range(n_envs)]
-        venv: VecEnv = SubprocVecEnv(env_fns)
+        env_fns = [partial(_training_env, k, seed, env_id, residual, kwargs)
+                   for k in range(n_envs)]
+        if cpus:
+            venv: VecEnv = PinnedSubprocVecEnv(env_fns, [cpus[k % len(cpus)] for k in
+                                                         range(n_envs)], learner_cpu, spin)
+        else:
+            venv = SubprocVecEnv(env_fns)
     else:
-        venv = DummyVecEnv([partial(_training_env, 0, seed, None, env_id, residual, kwargs)])
+        venv = DummyVecEnv([partial(_training_env, 0, seed, env_id, residual, kwargs)])
     venv.seed(seed)
     if vec_normalize is not None:
         venv = VecNormalize.load(str(vec_normalize), venv)

@@ -16,7 +16,8 @@ import smac_gym  # noqa: F401
 from smac_gym.evaluation import run_episode
 from smac_gym.learned import LearnedPolicy
 from smac_gym.policies import UniformSpeedPolicy
-from smac_gym.training import available_cpus, load_hyperparams, make_vec_env, pinned
+from smac_gym.training import load_hyperparams, make_vec_env
+from smac_gym.vec_env import available_cpus, pinned
 from smac_gym.wrappers import ResidualSpeedAction
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -268,17 +269,23 @@ def test_pinned_holds_this_process_on_one_cpu_then_lets_it_go():
 @pytest.mark.skipif(available_cpus() is None, reason="CPU affinity is Linux-only")
 def test_pinned_training_envs_run_on_their_cpu_and_compute_what_unpinned_ones_do():
     config = load_hyperparams(ROOT / "agents" / "hyperparams" / "ppo.yml", ENV_ID)
-    cpu = available_cpus()[-1]
+    first, last = available_cpus()[0], available_cpus()[-1]
     actions = np.random.default_rng(0).uniform(-0.2, 0.2, (30, 2, 6)).astype(np.float32)
     runs = []
-    for cpus in ([cpu, cpu], None):
-        venv = make_vec_env(ENV_ID, 2, 4, config["env_kwargs"], residual=config["residual"],
-                            cpus=cpus)
-        if cpus:
-            assert [os.sched_getaffinity(p.pid) for p in venv.venv.processes] == [{cpu}] * 2
-        runs.append(np.array([venv.reset()] + [venv.step(a)[0] for a in actions]))
-        venv.close()
-    np.testing.assert_array_equal(runs[0], runs[1])
+    # (env CPUs, learner CPU): both envs on one CPU; one CPU each, the first env
+    # alone on its CPU busy-waiting (with two CPUs or more); left to the scheduler
+    for cpus, learner in (([last, last], None), ([first, last], last), (None, None)):
+        with pinned(learner):
+            venv = make_vec_env(ENV_ID, 2, 4, config["env_kwargs"], residual=config["residual"],
+                                cpus=cpus, learner_cpu=learner)
+            if cpus:
+                processes = venv.venv.processes
+                assert [os.sched_getaffinity(p.pid) for p in processes] == [{c} for c in cpus]
+                assert venv.venv.env_spins == [first != last and learner is not None, False]
+            runs.append(np.array([venv.reset()] + [venv.step(a)[0] for a in actions]))
+            venv.close()
+    np.testing.assert_array_equal(runs[0], runs[2])
+    np.testing.assert_array_equal(runs[1], runs[2])
 
 
 def test_terrain_mix_is_drawn_from_the_seeded_rng():
@@ -365,14 +372,15 @@ def test_learned_policy_names_must_match_the_model_folder():
 
 
 @pytest.mark.slow
-def test_training_benchmark_reports_both_modes():
+def test_training_benchmark_reports_every_mode():
     spec = importlib.util.spec_from_file_location("bench_train",
                                                   ROOT / "agents" / "bench_train.py")
     bench = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(bench)
     summary = bench.main(["--steps", "128", "--repeats", "1"])
-    for mode in ("pinned", "unpinned"):
+    for mode in ("spinning", "pinned", "unpinned"):
         assert len(summary[mode]["fps_excluding_evaluation"]) == 1
         assert summary[mode]["fps_excluding_evaluation"][0] > 0
     assert summary["unpinned"]["cpu_pinning"] is None
-    assert summary["pinned_over_unpinned"] > 0
+    assert summary["spinning"]["busy_wait"] and not summary["pinned"]["busy_wait"]
+    assert set(summary["over_unpinned"]) == {"spinning", "pinned"}

@@ -10,8 +10,9 @@ host) a process that sleeps between steps leaves its virtual CPU idle, and
 waking it costs time.  In a one-off ping-pong test between two pinned
 processes (a small message each way, every 3 ms), a round trip took 0.38–0.75
 ms (median) with both sleeping in between and 0.20–0.29 ms with both polling;
-a PPO vector step lasts about 5 ms.  In training (``agents/bench_train.py``)
-busy-waiting raised PPO's throughput from 343–347 to 394–435 env steps/s.  An
+a PPO vector step lasts about 5 ms.  In training (``agents/bench_train.py``,
+seven paired runs on two days) busy-waiting beat sleeping in six, by a median
+of 9 % (README, "Training throughput").  An
 env alone on its CPU therefore polls its pipe while the learner computes the
 next actions, and the learner polls for those envs once every env that shares
 its CPU has answered (before that it sleeps, giving that env the CPU).
@@ -130,6 +131,9 @@ class PinnedSubprocVecEnv(SubprocVecEnv):
             (that env polls for commands) and, on the learner's side, for
             the envs on other CPUs.  False: SB3's blocking receives throughout.
         spin_s: how long a receive polls before it blocks, s.
+
+    The subprocesses run SB3's own worker loop (``subproc_vec_env._worker``,
+    like ``_stack_obs`` a private function of SB3; used as in SB3 2.9.2).
     """
 
     def __init__(self, env_fns: Sequence[Callable[[], gym.Env]], cpus: Sequence[int],

@@ -252,7 +252,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
         "machine": machine(),
         "torch_threads": torch.get_num_threads(),
         "cpu_pinning": pinning,
-        "busy_wait": bool(pinning) and not args.no_spin,
+        "busy_wait": getattr(env.unwrapped, "busy_waits", False),
         "versions": {name: metadata.version(name) for name in
                      ("smac_gym", "stable_baselines3", "torch", "gymnasium", "pybullet",
                       "numpy")},

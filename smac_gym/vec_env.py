@@ -168,6 +168,11 @@ class PinnedSubprocVecEnv(SubprocVecEnv):
         observation_space, action_space = self.remotes[0].recv()
         super(SubprocVecEnv, self).__init__(len(env_fns), observation_space, action_space)
 
+    @property
+    def busy_waits(self) -> bool:
+        """Whether any process polls: an env for its commands, or the learner for results."""
+        return any(self.env_spins) or self._poll_from < len(self.remotes)
+
     def step_wait(self) -> VecEnvStepReturn:
         """SB3's ``step_wait``, receiving in `_receive_order` (sleep beside, poll elsewhere)."""
         results: list[Any] = [None] * len(self.remotes)

@@ -282,6 +282,7 @@ def test_pinned_training_envs_run_on_their_cpu_and_compute_what_unpinned_ones_do
                 processes = venv.venv.processes
                 assert [os.sched_getaffinity(p.pid) for p in processes] == [{c} for c in cpus]
                 assert venv.venv.env_spins == [first != last and learner is not None, False]
+                assert venv.venv.busy_waits == (first != last and learner is not None)
             runs.append(np.array([venv.reset()] + [venv.step(a)[0] for a in actions]))
             venv.close()
     np.testing.assert_array_equal(runs[0], runs[2])
@@ -382,5 +383,7 @@ def test_training_benchmark_reports_every_mode():
         assert len(summary[mode]["fps_excluding_evaluation"]) == 1
         assert summary[mode]["fps_excluding_evaluation"][0] > 0
     assert summary["unpinned"]["cpu_pinning"] is None
-    assert summary["spinning"]["busy_wait"] and not summary["pinned"]["busy_wait"]
+    # something polls once two CPUs hold the envs; never with --no-spin
+    assert summary["spinning"]["busy_wait"] == (len(available_cpus() or []) > 1)
+    assert not summary["pinned"]["busy_wait"]
     assert set(summary["over_unpinned"]) == {"spinning", "pinned"}

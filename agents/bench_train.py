@@ -6,7 +6,12 @@
 Three modes: ``spinning`` (train.py's default on Linux: each env process on
 its own CPU, and processes alone on a CPU busy-wait, `smac_gym.vec_env`),
 ``pinned`` (the same CPUs, every process sleeping while it waits,
-``--no-spin``) and ``unpinned`` (left to the scheduler, ``--no-pin``).
+``--no-spin``) and ``unpinned`` (left to the scheduler, ``--no-pin``).  And,
+before them in each repeat, the ceiling: ``envs only``, the same vector env
+(its CPUs, busy-waiting) stepped with zero actions (uniform speed) by a
+process that does nothing else, no learner.  Training's figures as fractions
+of that ceiling measure the learner's cost apart from the machine's speed of
+the day.
 
 Each run is a real ``agents/train.py`` run (the YAML's configuration, its
 subprocess envs, learner and evaluation callback; without the imitation phase,
@@ -27,11 +32,19 @@ import statistics
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
+from smac_gym.training import load_hyperparams, make_vec_env
+from smac_gym.vec_env import cpu_plan, pinned
+
 ROOT = Path(__file__).resolve().parents[1]
 MODES = {"spinning": [], "pinned": ["--no-spin"], "unpinned": ["--no-pin"]}
+ENV_ID = "smac_gym/RockerBogie-v0"  # train.py's default
+PPO_YML = ROOT / "agents" / "hyperparams" / "ppo.yml"
 
 
 def one_run(steps: int, extra: list[str], hyperparams: Path | None) -> dict[str, Any]:
@@ -45,10 +58,34 @@ def one_run(steps: int, extra: list[str], hyperparams: Path | None) -> dict[str,
         return json.loads((Path(folder) / "run.json").read_text())
 
 
+def envs_only(steps: int, hyperparams: Path | None) -> float:
+    """Env steps/s of train.py's vector env alone, stepped ``steps`` times with zero actions."""
+    config = load_hyperparams(hyperparams or PPO_YML, ENV_ID)
+    n_envs = config["n_envs"]
+    plan = cpu_plan(n_envs, pin=True)
+    with pinned(plan["learner"] if plan else None):
+        venv = make_vec_env(ENV_ID, n_envs, 0, config["env_kwargs"],
+                            residual=config.get("residual"),
+                            cpus=plan["envs"] if plan else None,
+                            learner_cpu=plan["learner"] if plan else None).unwrapped
+        actions = np.zeros((n_envs, *venv.action_space.shape), venv.action_space.dtype)
+        venv.reset()
+        vector_steps = max(steps // n_envs, 1)
+        start = time.perf_counter()
+        for _ in range(vector_steps):
+            venv.step(actions)
+        elapsed = time.perf_counter() - start
+        venv.close()
+    return round(vector_steps * n_envs / elapsed, 1)
+
+
 def run(steps: int, repeats: int, hyperparams: Path | None = None) -> dict[str, Any]:
     """Alternate the modes' runs; the figures per mode."""
     results: dict[str, list[dict[str, Any]]] = {mode: [] for mode in MODES}
+    ceiling: list[float] = []
     for repeat in range(repeats):
+        ceiling.append(envs_only(steps, hyperparams))
+        print(f"run {repeat + 1}/{repeats} envs only: {ceiling[-1]} env steps/s", flush=True)
         for mode, extra in MODES.items():
             record = one_run(steps, extra, hyperparams)
             results[mode].append(record)
@@ -66,6 +103,9 @@ def run(steps: int, repeats: int, hyperparams: Path | None = None) -> dict[str, 
                for mode in MODES}
     summary["over_unpinned"] = {mode: round(medians[mode] / medians["unpinned"], 3)
                                 for mode in MODES if mode != "unpinned"}
+    summary["envs_only"] = {"env_steps_per_s": ceiling}
+    summary["of_envs_only"] = {mode: round(medians[mode] / statistics.median(ceiling), 3)
+                               for mode in MODES}
     return summary
 
 
@@ -85,8 +125,13 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     for mode in MODES:
         fps = summary[mode]["fps_excluding_evaluation"]
         print(f"| {mode} | {', '.join(map(str, fps))} | {round(statistics.median(fps), 1)} |")
+    ceiling = summary["envs_only"]["env_steps_per_s"]
+    print(f"| envs only (no learner) | {', '.join(map(str, ceiling))} | "
+          f"{round(statistics.median(ceiling), 1)} |")
     print("medians over unpinned's: " + ", ".join(f"{mode} {ratio}" for mode, ratio
                                                   in summary["over_unpinned"].items()))
+    print("medians over envs only's: " + ", ".join(f"{mode} {ratio}" for mode, ratio
+                                                   in summary["of_envs_only"].items()))
     if args.json:
         print(json.dumps(summary))
     return summary

@@ -54,7 +54,7 @@ from smac_gym.training import (
     make_vec_env,
     policy_kwargs,
 )
-from smac_gym.vec_env import available_cpus, pinned
+from smac_gym.vec_env import cpu_plan, pinned
 
 ROOT = Path(__file__).resolve().parents[1]
 HYPERPARAMS = ROOT / "agents" / "hyperparams"
@@ -139,20 +139,6 @@ def machine() -> str:
     except OSError:
         pass
     return f"{model}, {os.cpu_count()} cores"
-
-
-def cpu_plan(n_envs: int, pin: bool) -> dict[str, Any] | None:
-    """Which CPU each subprocess env and the learner get, or None (no pinning).
-
-    Env ``k`` gets ``cpus[k % len(cpus)]``; the learner the first CPU no env
-    has, else the last env's (the learner and the envs take turns: it waits
-    while they step).
-    """
-    cpus = available_cpus() if pin and n_envs > 1 else None
-    if not cpus:
-        return None
-    envs = [cpus[k % len(cpus)] for k in range(n_envs)]
-    return {"envs": envs, "learner": cpus[n_envs] if len(cpus) > n_envs else envs[-1]}
 
 
 def run_imitation(model: Any, config: dict[str, Any], out: Path) -> dict[str, Any]:

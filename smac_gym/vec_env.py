@@ -1,6 +1,7 @@
 """Subprocess envs pinned to CPUs, for training on few cores (Linux; elsewhere unpinned).
 
-- `available_cpus`, `pin_to_cpu` and `pinned` place a process on one CPU;
+- `available_cpus`, `pin_to_cpu` and `pinned` place a process on one CPU, and
+  `cpu_plan` says which CPU each env and the learner get;
 - `PinnedSubprocVecEnv` is stable-baselines3's ``SubprocVecEnv`` with each
   env's process on its own CPU and, where a CPU holds nothing but one env (or
   nothing but the learner), busy-waiting instead of sleeping between steps.
@@ -71,6 +72,20 @@ def pinned(cpu: int | None) -> Iterator[None]:
     finally:
         if cpu is not None and previous is not None:
             os.sched_setaffinity(0, previous)
+
+
+def cpu_plan(n_envs: int, pin: bool) -> dict[str, Any] | None:
+    """Which CPU each subprocess env and the learner get, or None (no pinning).
+
+    Env ``k`` gets ``cpus[k % len(cpus)]``; the learner the first CPU no env
+    has, else the last env's (the learner and the envs take turns: it waits
+    while they step).
+    """
+    cpus = available_cpus() if pin and n_envs > 1 else None
+    if not cpus:
+        return None
+    envs = [cpus[k % len(cpus)] for k in range(n_envs)]
+    return {"envs": envs, "learner": cpus[n_envs] if len(cpus) > n_envs else envs[-1]}
 
 
 class SpinningConnection:

@@ -244,18 +244,6 @@ def test_zero_mean_residual_shares_speed_out_along_each_side():
     env.close()
 
 
-def test_cpu_plan_gives_each_env_a_cpu_and_the_learner_a_free_one(monkeypatch):
-    monkeypatch.setattr(train_script, "available_cpus", lambda: [0, 1])
-    assert train_script.cpu_plan(2, pin=True) == {"envs": [0, 1], "learner": 1}
-    assert train_script.cpu_plan(3, pin=True) == {"envs": [0, 1, 0], "learner": 0}
-    assert train_script.cpu_plan(2, pin=False) is None
-    assert train_script.cpu_plan(1, pin=True) is None  # one env: no subprocess
-    monkeypatch.setattr(train_script, "available_cpus", lambda: [4, 5, 6, 7])
-    assert train_script.cpu_plan(2, pin=True) == {"envs": [4, 5], "learner": 6}
-    monkeypatch.setattr(train_script, "available_cpus", lambda: None)  # not Linux
-    assert train_script.cpu_plan(2, pin=True) is None
-
-
 @pytest.mark.skipif(available_cpus() is None, reason="CPU affinity is Linux-only")
 def test_pinned_holds_this_process_on_one_cpu_then_lets_it_go():
     cpus = available_cpus()
@@ -387,3 +375,6 @@ def test_training_benchmark_reports_every_mode():
     assert summary["spinning"]["busy_wait"] == (len(available_cpus() or []) > 1)
     assert not summary["pinned"]["busy_wait"]
     assert set(summary["over_unpinned"]) == {"spinning", "pinned"}
+    assert len(summary["envs_only"]["env_steps_per_s"]) == 1
+    assert summary["envs_only"]["env_steps_per_s"][0] > 0
+    assert set(summary["of_envs_only"]) == {"spinning", "pinned", "unpinned"}

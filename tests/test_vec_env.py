@@ -1,4 +1,4 @@
-"""The pinned subprocess vector env's waiting rules (`smac_gym.vec_env`)."""
+"""The pinned subprocess vector env: its CPU plan and waiting rules (`smac_gym.vec_env`)."""
 
 import multiprocessing as mp
 import threading
@@ -6,7 +6,20 @@ import time
 
 import pytest
 
+from smac_gym import vec_env
 from smac_gym.vec_env import SpinningConnection, spinning_envs
+
+
+def test_cpu_plan_gives_each_env_a_cpu_and_the_learner_a_free_one(monkeypatch):
+    monkeypatch.setattr(vec_env, "available_cpus", lambda: [0, 1])
+    assert vec_env.cpu_plan(2, pin=True) == {"envs": [0, 1], "learner": 1}
+    assert vec_env.cpu_plan(3, pin=True) == {"envs": [0, 1, 0], "learner": 0}
+    assert vec_env.cpu_plan(2, pin=False) is None
+    assert vec_env.cpu_plan(1, pin=True) is None  # one env: no subprocess
+    monkeypatch.setattr(vec_env, "available_cpus", lambda: [4, 5, 6, 7])
+    assert vec_env.cpu_plan(2, pin=True) == {"envs": [4, 5], "learner": 6}
+    monkeypatch.setattr(vec_env, "available_cpus", lambda: None)  # not Linux
+    assert vec_env.cpu_plan(2, pin=True) is None
 
 
 def test_only_an_env_alone_on_a_cpu_without_the_learner_busy_waits():

@@ -12,8 +12,8 @@ waking it costs time.  In a one-off ping-pong test between two pinned
 processes (a small message each way, every 3 ms), a round trip took 0.38–0.75
 ms (median) with both sleeping in between and 0.20–0.29 ms with both polling;
 a PPO vector step lasts about 5 ms.  In training (``agents/bench_train.py``,
-seven paired runs on two days) busy-waiting beat sleeping in six, by a median
-of 9 % (README, "Training throughput").  An
+13 paired runs on two days) busy-waiting beat sleeping in 11, by a median of
+14 % (README, "Training throughput").  An
 env alone on its CPU therefore polls its pipe while the learner computes the
 next actions, and the learner polls for those envs once every env that shares
 its CPU has answered (before that it sleeps, giving that env the CPU).

@@ -38,12 +38,13 @@ from typing import Any
 
 import numpy as np
 
+from smac_gym.evaluation import ROVERS
 from smac_gym.training import load_hyperparams, make_vec_env
 from smac_gym.vec_env import cpu_plan, pinned
 
 ROOT = Path(__file__).resolve().parents[1]
 MODES = {"spinning": [], "pinned": ["--no-spin"], "unpinned": ["--no-pin"]}
-ENV_ID = "smac_gym/RockerBogie-v0"  # train.py's default
+ENV_ID = ROVERS["rocker_bogie"]  # train.py's default
 PPO_YML = ROOT / "agents" / "hyperparams" / "ppo.yml"
 
 
@@ -122,12 +123,10 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     print(f"\nPPO training throughput, {summary['machine']}, {args.steps} steps per run")
     print("| mode | env steps/s (without evaluations), per run | median |")
     print("|---|---|---|")
-    for mode in MODES:
-        fps = summary[mode]["fps_excluding_evaluation"]
-        print(f"| {mode} | {', '.join(map(str, fps))} | {round(statistics.median(fps), 1)} |")
-    ceiling = summary["envs_only"]["env_steps_per_s"]
-    print(f"| envs only (no learner) | {', '.join(map(str, ceiling))} | "
-          f"{round(statistics.median(ceiling), 1)} |")
+    rows = {mode: summary[mode]["fps_excluding_evaluation"] for mode in MODES}
+    rows["envs only (no learner)"] = summary["envs_only"]["env_steps_per_s"]
+    for name, fps in rows.items():
+        print(f"| {name} | {', '.join(map(str, fps))} | {round(statistics.median(fps), 1)} |")
     print("medians over unpinned's: " + ", ".join(f"{mode} {ratio}" for mode, ratio
                                                   in summary["over_unpinned"].items()))
     print("medians over envs only's: " + ", ".join(f"{mode} {ratio}" for mode, ratio

@@ -42,7 +42,7 @@ import torch
 import yaml
 from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
 
-from smac_gym.evaluation import PAPER_SUITE
+from smac_gym.evaluation import PAPER_SUITE, ROVERS
 from smac_gym.imitation import imitate
 from smac_gym.learned import ALGOS, algorithm
 from smac_gym.training import (
@@ -63,7 +63,7 @@ HYPERPARAMS = ROOT / "agents" / "hyperparams"
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--algo", choices=list(ALGOS), default="ppo")
-    parser.add_argument("--env-id", default="smac_gym/RockerBogie-v0")
+    parser.add_argument("--env-id", default=ROVERS["rocker_bogie"])
     parser.add_argument("--timesteps", type=int, help="env steps in all (default: the YAML's)")
     parser.add_argument("--n-envs", type=int, help="subprocess envs (default: the YAML's)")
     parser.add_argument("--seed", type=int, default=0)

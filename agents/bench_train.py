@@ -63,12 +63,11 @@ def envs_only(steps: int, hyperparams: Path | None) -> float:
     """Env steps/s of train.py's vector env alone, stepped ``steps`` times with zero actions."""
     config = load_hyperparams(hyperparams or PPO_YML, ENV_ID)
     n_envs = config["n_envs"]
-    plan = cpu_plan(n_envs, pin=True)
-    with pinned(plan["learner"] if plan else None):
+    plan = cpu_plan(n_envs, pin=True) or {"envs": None, "learner": None}
+    with pinned(plan["learner"]):
         venv = make_vec_env(ENV_ID, n_envs, 0, config["env_kwargs"],
-                            residual=config.get("residual"),
-                            cpus=plan["envs"] if plan else None,
-                            learner_cpu=plan["learner"] if plan else None).unwrapped
+                            residual=config.get("residual"), cpus=plan["envs"],
+                            learner_cpu=plan["learner"]).unwrapped
         actions = np.zeros((n_envs, *venv.action_space.shape), venv.action_space.dtype)
         venv.reset()
         vector_steps = max(steps // n_envs, 1)

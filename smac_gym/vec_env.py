@@ -12,14 +12,14 @@ waking it costs time.  In a one-off ping-pong test between two pinned
 processes (a small message each way, every 3 ms), a round trip took 0.38–0.75
 ms (median) with both sleeping in between and 0.20–0.29 ms with both polling;
 a PPO vector step lasts about 5 ms.  In training (``agents/bench_train.py``,
-13 paired runs on two days) busy-waiting beat sleeping in 11, by a median of
-14 % (README, "Training throughput").  An
-env alone on its CPU therefore polls its pipe while the learner computes the
-next actions, and the learner polls for those envs once every env that shares
-its CPU has answered (before that it sleeps, giving that env the CPU).
-Polling stops after ``spin_s`` and falls back to a blocking receive, so a
-learner busy elsewhere (an update, an evaluation) does not keep an idle env
-spinning.  What is computed does not change, only where and how the processes wait.
+15 paired runs on two days) busy-waiting beat sleeping in 12, by a median of
+14 % (README, "Training throughput").  An env alone on its CPU therefore
+polls its pipe while the learner computes the next actions, and the learner
+polls for those envs once every env that shares its CPU has answered (before
+that it sleeps, giving that env the CPU).  Polling stops after ``spin_s`` and
+falls back to a blocking receive, so a learner busy elsewhere (an update, an
+evaluation) does not keep an idle env spinning.  What is computed does not
+change, only where and how the processes wait.
 """
 
 from __future__ import annotations

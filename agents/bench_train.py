@@ -1,17 +1,20 @@
-"""Training throughput benchmark: PPO env steps per second, by how the processes wait.
+"""Training throughput benchmark: PPO env steps per second, by how rollouts are collected.
 
     python agents/bench_train.py                 # 20 480 steps per run, 2 runs of each mode
     python agents/bench_train.py --steps 40960 --repeats 3 --json
 
-Three modes: ``spinning`` (train.py's default on Linux: each env process on
-its own CPU, and processes alone on a CPU busy-wait, `smac_gym.vec_env`),
-``pinned`` (the same CPUs, every process sleeping while it waits,
-``--no-spin``) and ``unpinned`` (left to the scheduler, ``--no-pin``).  And,
-before them in each repeat, the ceiling: ``envs only``, the same vector env
-(its CPUs, busy-waiting) stepped with zero actions (uniform speed) by a
-process that does nothing else, no learner.  Training's figures as fractions
-of that ceiling measure the learner's cost apart from the machine's speed of
-the day.
+Three modes: ``rollouts`` (train.py's default: each env process runs the
+policy and collects its rollout itself, `smac_gym.rollouts`, the processes
+left to the scheduler), ``rollouts_pinned`` (the same, each env on its own
+CPU and the learner beside the last, ``--pin``) and ``lockstep`` (SB3's own
+loop, the learner computing every step's actions, pinned and busy-waiting,
+`smac_gym.vec_env`; ``--lockstep``, the default before 2026-12-16).  And,
+before them in each repeat, the ceiling of the lockstep loop: ``envs only``,
+the same vector env (pinned, busy-waiting) stepped with zero actions (uniform
+speed) by a process that does nothing else, no learner.  Training's figures as
+fractions of that ceiling measure the learner's cost apart from the machine's
+speed of the day (rollouts in the env processes can pass it: their envs do
+not wait for each other at every step).
 
 Each run is a real ``agents/train.py`` run (the YAML's configuration, its
 subprocess envs, learner and evaluation callback; without the imitation phase,
@@ -43,7 +46,7 @@ from smac_gym.training import load_hyperparams, make_vec_env
 from smac_gym.vec_env import cpu_plan, pinned
 
 ROOT = Path(__file__).resolve().parents[1]
-MODES = {"spinning": [], "pinned": ["--no-spin"], "unpinned": ["--no-pin"]}
+MODES = {"rollouts": [], "rollouts_pinned": ["--pin"], "lockstep": ["--lockstep"]}
 ENV_ID = ROVERS["rocker_bogie"]  # train.py's default
 PPO_YML = ROOT / "agents" / "hyperparams" / "ppo.yml"
 
@@ -98,11 +101,12 @@ def run(steps: int, repeats: int, hyperparams: Path | None = None) -> dict[str, 
             "fps_excluding_evaluation": [r["fps_excluding_evaluation"] for r in records],
             "cpu_pinning": records[0]["cpu_pinning"],
             "busy_wait": records[0]["busy_wait"],
+            "rollouts": records[0]["rollouts"],
         }
     medians = {mode: statistics.median(summary[mode]["fps_excluding_evaluation"])
                for mode in MODES}
-    summary["over_unpinned"] = {mode: round(medians[mode] / medians["unpinned"], 3)
-                                for mode in MODES if mode != "unpinned"}
+    summary["over_lockstep"] = {mode: round(medians[mode] / medians["lockstep"], 3)
+                                for mode in MODES if mode != "lockstep"}
     summary["envs_only"] = {"env_steps_per_s": ceiling}
     summary["of_envs_only"] = {mode: round(medians[mode] / statistics.median(ceiling), 3)
                                for mode in MODES}
@@ -126,8 +130,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     rows["envs only (no learner)"] = summary["envs_only"]["env_steps_per_s"]
     for name, fps in rows.items():
         print(f"| {name} | {', '.join(map(str, fps))} | {round(statistics.median(fps), 1)} |")
-    print("medians over unpinned's: " + ", ".join(f"{mode} {ratio}" for mode, ratio
-                                                  in summary["over_unpinned"].items()))
+    print("medians over lockstep's: " + ", ".join(f"{mode} {ratio}" for mode, ratio
+                                                  in summary["over_lockstep"].items()))
     print("medians over envs only's: " + ", ".join(f"{mode} {ratio}" for mode, ratio
                                                    in summary["of_envs_only"].items()))
     if args.json:

@@ -10,7 +10,9 @@ are drawn from the presets and ``random`` terrain at every reset (the
 ``env_kwargs.terrain`` list), from each env's seeded RNG.  With an
 ``imitation`` entry (PPO), the actor first imitates a teacher by DAgger
 (`smac_gym.imitation`) and PPO goes on from it, its first
-``imitation.critic_warmup`` steps training the critic only.  The output folder
+``imitation.critic_warmup`` steps training the critic only.  With several envs,
+PPO's rollouts are collected in the env processes, each running the policy
+(`smac_gym.rollouts`; ``--lockstep``: SB3's own loop).  The output folder
 receives::
 
     model.zip, vecnormalize.pkl   the final model and its observation statistics
@@ -45,6 +47,7 @@ from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
 from smac_gym.evaluation import PAPER_SUITE, ROVERS
 from smac_gym.imitation import imitate
 from smac_gym.learned import ALGOS, algorithm
+from smac_gym.rollouts import RolloutPPO
 from smac_gym.training import (
     CourseEvalCallback,
     CriticWarmup,
@@ -76,11 +79,15 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--no-imitation", action="store_true", help="skip the YAML's imitation "
                         "phase (RL from a fresh policy)")
-    parser.add_argument("--no-pin", action="store_true", help="leave the processes to the "
-                        "scheduler (default on Linux: each subprocess env on its own CPU, the "
-                        "learner on the next free one or beside the last env)")
+    parser.add_argument("--pin", action=argparse.BooleanOptionalAction, default=None,
+                        help="each subprocess env on its own CPU, the learner on the next free "
+                        "one or beside the last env (Linux), or --no-pin: left to the scheduler "
+                        "(default: pinned with --lockstep only, where it was measured faster)")
     parser.add_argument("--no-spin", action="store_true", help="pinned processes sleep while "
                         "they wait (default: those alone on a CPU busy-wait; smac_gym.vec_env)")
+    parser.add_argument("--lockstep", action="store_true", help="PPO: SB3's own rollout loop, "
+                        "the learner computing every step's actions (default with several envs: "
+                        "each env process runs the policy itself; smac_gym.rollouts)")
     args = parser.parse_args(argv)
     if args.out is None:
         rover = args.env_id.split("/")[-1].split("-")[0].lower()
@@ -179,7 +186,8 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     # the policy's Normal distribution checks its arguments at every step otherwise (~40 µs)
     torch.distributions.Distribution.set_default_validate_args(False)
 
-    pinning = cpu_plan(config["n_envs"], not args.no_pin)
+    in_envs = args.algo == "ppo" and not args.lockstep and config["n_envs"] > 1
+    pinning = cpu_plan(config["n_envs"], not in_envs if args.pin is None else args.pin)
     with pinned(pinning["learner"] if pinning else None):
         stats = checkpoint_statistics(args.resume) if args.resume else None
         env = make_vec_env(config["env_id"], config["n_envs"], args.seed, config["env_kwargs"],
@@ -187,8 +195,8 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
                            residual=config.get("residual"),
                            cpus=pinning["envs"] if pinning else None,
                            learner_cpu=pinning["learner"] if pinning else None,
-                           spin=not args.no_spin)
-        algo = algorithm(args.algo)
+                           spin=not args.no_spin, rollouts=in_envs)
+        algo = RolloutPPO if args.algo == "ppo" else algorithm(args.algo)
         if args.resume:
             model = algo.load(args.resume, env=env, device="cpu", tensorboard_log=str(out / "tb"))
         else:
@@ -239,6 +247,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
         "torch_threads": torch.get_num_threads(),
         "cpu_pinning": pinning,
         "busy_wait": getattr(env.unwrapped, "busy_waits", False),
+        "rollouts": "in the env processes" if in_envs else "lockstep",
         "versions": {name: metadata.version(name) for name in
                      ("smac_gym", "stable_baselines3", "torch", "gymnasium", "pybullet",
                       "numpy")},

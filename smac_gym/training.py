@@ -43,6 +43,7 @@ import smac_gym  # noqa: F401  (registers the environments, also in subprocesses
 from smac_gym.evaluation import run_episode
 from smac_gym.imitation import actor_layers
 from smac_gym.learned import LearnedPolicy, ObservationNormalizer
+from smac_gym.rollouts import RolloutVecEnv
 from smac_gym.vec_env import PinnedSubprocVecEnv
 from smac_gym.wrappers import ResidualSpeedAction, TrainingInfo
 
@@ -117,6 +118,7 @@ def make_vec_env(
     normalize: dict[str, Any] | None = None, frame_stack: int = 1,
     vec_normalize: str | Path | None = None, residual: dict[str, Any] | None = None,
     cpus: Sequence[int] | None = None, learner_cpu: int | None = None, spin: bool = True,
+    rollouts: bool = False,
 ) -> VecEnv:
     """The training env: ``VecFrameStack(VecNormalize(SubprocVecEnv(Monitor(env) × n_envs)))``.
 
@@ -127,15 +129,22 @@ def make_vec_env(
     ``cpus[k % len(cpus)]``, and ``learner_cpu`` names the calling process's
     CPU: where a CPU is free, processes busy-wait rather than sleep (``spin``;
     see `smac_gym.vec_env.PinnedSubprocVecEnv`).  ``cpus`` None leaves the
-    processes to the scheduler (SB3's ``SubprocVecEnv``).
+    processes to the scheduler (SB3's ``SubprocVecEnv``).  ``rollouts``: the
+    subprocess envs can also collect PPO's rollouts themselves
+    (`smac_gym.rollouts.RolloutVecEnv`, for `smac_gym.rollouts.RolloutPPO`).
     """
     kwargs = course_kwargs(env_kwargs)
     if n_envs > 1:
         env_fns = [partial(_training_env, k, seed, env_id, residual, kwargs)
                    for k in range(n_envs)]
-        if cpus:
-            venv: VecEnv = PinnedSubprocVecEnv(env_fns, [cpus[k % len(cpus)] for k in
-                                                         range(n_envs)], learner_cpu, spin)
+        if rollouts:
+            places: list[int | None] = ([cpus[k % len(cpus)] for k in range(n_envs)] if cpus
+                                        else [None] * n_envs)
+            venv: VecEnv = RolloutVecEnv(env_fns, places, learner_cpu if cpus else None,
+                                         frame_stack, spin)
+        elif cpus:
+            venv = PinnedSubprocVecEnv(env_fns, [cpus[k % len(cpus)] for k in range(n_envs)],
+                                       learner_cpu, spin)
         else:
             venv = SubprocVecEnv(env_fns)
     else:

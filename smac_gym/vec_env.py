@@ -128,8 +128,8 @@ def spinning_envs(cpus: Sequence[int], learner_cpu: int | None) -> list[bool]:
     return [cpu != learner_cpu and list(cpus).count(cpu) == 1 for cpu in cpus]
 
 
-def _pinned_env(cpu: int, env_fn: Callable[[], gym.Env]) -> gym.Env:
-    """Runs in env's subprocess: pin it to ``cpu``, then build the env."""
+def _pinned_env(cpu: int | None, env_fn: Callable[[], gym.Env]) -> gym.Env:
+    """Runs in env's subprocess: pin it to ``cpu`` (None: not pinned), then build the env."""
     pin_to_cpu(cpu)
     return env_fn()
 
@@ -139,20 +139,25 @@ class PinnedSubprocVecEnv(SubprocVecEnv):
 
     Args:
         env_fns: one env constructor per subprocess.
-        cpus: the CPU of each env's process (several envs may share one).
+        cpus: the CPU of each env's process (several envs may share one; None:
+            that process is left to the scheduler).
         learner_cpu: the CPU the process that steps this vector env is pinned
             to; None if it is not pinned (then nobody busy-waits).
         spin: busy-wait where a CPU holds a single env and not the learner
             (that env polls for commands) and, on the learner's side, for
             the envs on other CPUs.  False: SB3's blocking receives throughout.
         spin_s: how long a receive polls before it blocks, s.
+        worker: the subprocesses' loop, called with (command pipe end, the
+            learner's end, the env constructor wrapped, ``*worker_args``).
 
-    The subprocesses run SB3's own worker loop (``subproc_vec_env._worker``,
-    like ``_stack_obs`` a private function of SB3; used as in SB3 2.9.2).
+    By default the subprocesses run SB3's own worker loop
+    (``subproc_vec_env._worker``, like ``_stack_obs`` a private function of
+    SB3; used as in SB3 2.9.2).
     """
 
-    def __init__(self, env_fns: Sequence[Callable[[], gym.Env]], cpus: Sequence[int],
-                 learner_cpu: int | None, spin: bool = True, spin_s: float = SPIN_S) -> None:
+    def __init__(self, env_fns: Sequence[Callable[[], gym.Env]], cpus: Sequence[int | None],
+                 learner_cpu: int | None, spin: bool = True, spin_s: float = SPIN_S,
+                 worker: Callable[..., None] = _worker, worker_args: tuple[Any, ...] = ()) -> None:
         if len(cpus) != len(env_fns):
             raise ValueError(f"{len(env_fns)} envs but {len(cpus)} CPUs: one CPU per env")
         spin = spin and learner_cpu is not None
@@ -173,8 +178,9 @@ class PinnedSubprocVecEnv(SubprocVecEnv):
         for work_remote, remote, env_fn, cpu, spins in zip(
                 self.work_remotes, self.remotes, env_fns, cpus, self.env_spins, strict=True):
             commands = SpinningConnection(work_remote, spin_s) if spins else work_remote
-            args = (commands, remote, CloudpickleWrapper(partial(_pinned_env, cpu, env_fn)))
-            process = ctx.Process(target=_worker, args=args, daemon=True)
+            args = (commands, remote, CloudpickleWrapper(partial(_pinned_env, cpu, env_fn)),
+                    *worker_args)
+            process = ctx.Process(target=worker, args=args, daemon=True)
             process.start()
             self.processes.append(process)
             work_remote.close()

@@ -17,7 +17,7 @@ from smac_gym.evaluation import run_episode
 from smac_gym.learned import LearnedPolicy
 from smac_gym.policies import UniformSpeedPolicy
 from smac_gym.training import load_hyperparams, make_vec_env
-from smac_gym.vec_env import available_cpus, pinned
+from smac_gym.vec_env import available_cpus, cpu_plan, pinned
 from smac_gym.wrappers import ResidualSpeedAction
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -72,7 +72,7 @@ def test_ppo_trains_saves_loads_and_resumes(tmp_path):
                              "3", "--out", str(out), "--hyperparams", str(hyper),
                              "--no-progress"])
     assert run["timesteps"] == 256 and run["fps"] > 0
-    assert available_cpus() == cpus, "training left this process pinned"
+    assert run["rollouts"] == "in the env processes" and run["cpu_pinning"] is None
     for name in ("model.zip", "vecnormalize.pkl", "config.yml", "run.json", "evaluations.json"):
         assert (out / name).is_file(), name
     config = yaml.safe_load((out / "config.yml").read_text())
@@ -91,8 +91,11 @@ def test_ppo_trains_saves_loads_and_resumes(tmp_path):
     resumed = tmp_path / "resumed"
     run = train_script.main(["--algo", "ppo", "--timesteps", "384", "--n-envs", "2", "--out",
                              str(resumed), "--hyperparams", str(hyper), "--resume",
-                             str(checkpoint), "--no-progress"])
+                             str(checkpoint), "--no-progress", "--lockstep"])
     assert run["timesteps"] == 384 and run["timesteps_this_run"] == 256
+    # SB3's own loop goes on from the checkpoint, pinned by default
+    assert run["rollouts"] == "lockstep" and run["cpu_pinning"] == cpu_plan(2, pin=True)
+    assert available_cpus() == cpus, "training left this process pinned"
 
 
 def test_residual_target_inverts_the_residual_command():
@@ -367,14 +370,19 @@ def test_training_benchmark_reports_every_mode():
     bench = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(bench)
     summary = bench.main(["--steps", "128", "--repeats", "1"])
-    for mode in ("spinning", "pinned", "unpinned"):
+    modes = ("rollouts", "rollouts_pinned", "lockstep")
+    for mode in modes:
         assert len(summary[mode]["fps_excluding_evaluation"]) == 1
         assert summary[mode]["fps_excluding_evaluation"][0] > 0
-    assert summary["unpinned"]["cpu_pinning"] is None
-    # something polls once two CPUs hold the envs; never with --no-spin
-    assert summary["spinning"]["busy_wait"] == (len(available_cpus() or []) > 1)
-    assert not summary["pinned"]["busy_wait"]
-    assert set(summary["over_unpinned"]) == {"spinning", "pinned"}
+    assert summary["rollouts"]["cpu_pinning"] is None
+    assert summary["rollouts_pinned"]["cpu_pinning"] == summary["lockstep"]["cpu_pinning"] == \
+        cpu_plan(2, pin=True)
+    assert summary["rollouts"]["rollouts"] == summary["rollouts_pinned"]["rollouts"] == \
+        "in the env processes"
+    assert summary["lockstep"]["rollouts"] == "lockstep"
+    # something polls once two CPUs hold the envs
+    assert summary["lockstep"]["busy_wait"] == (len(available_cpus() or []) > 1)
+    assert set(summary["over_lockstep"]) == {"rollouts", "rollouts_pinned"}
     assert len(summary["envs_only"]["env_steps_per_s"]) == 1
     assert summary["envs_only"]["env_steps_per_s"][0] > 0
-    assert set(summary["of_envs_only"]) == {"spinning", "pinned", "unpinned"}
+    assert set(summary["of_envs_only"]) == set(modes)

@@ -95,7 +95,7 @@ def run(steps: int, repeats: int, hyperparams: Path | None = None) -> dict[str, 
             print(f"run {repeat + 1}/{repeats} {mode}: {record['fps_excluding_evaluation']} "
                   "env steps/s", flush=True)
     summary: dict[str, Any] = {"steps_per_run": steps, "repeats": repeats,
-                               "machine": results["unpinned"][0]["machine"]}
+                               "machine": results["lockstep"][0]["machine"]}
     for mode, records in results.items():
         summary[mode] = {
             "fps_excluding_evaluation": [r["fps_excluding_evaluation"] for r in records],

@@ -118,17 +118,17 @@ class EnvActor:
             self.start(answer[0])
         elif command == "step":
             observation, _, done, _, _ = answer
-            self.start(observation) if done else self.push(observation)
+            if done:
+                self.start(observation)
+            else:
+                self.push(observation)
 
     def stacked(self, normalize: ObservationNormalizer,
                 frames: Sequence[NDArray] | None = None) -> NDArray[np.float32]:
         """The policy's input: the last frames normalised, oldest first, zeros before the first."""
         frames = list(self.frames if frames is None else frames)[-self.frame_stack:]
-        dim = len(frames[-1])
-        stack = np.zeros(dim * self.frame_stack, dtype=np.float32)
-        for k, frame in enumerate(reversed(frames)):
-            stack[len(stack) - (k + 1) * dim:len(stack) - k * dim] = normalize(frame)
-        return stack
+        padding = [np.zeros(len(frames[-1]), np.float32)] * (self.frame_stack - len(frames))
+        return np.concatenate([*padding, *(normalize(frame) for frame in frames)])
 
     def rollout(self, n_steps: int, policy: ActorCriticPolicy | bytes,
                 normalizer: ObservationNormalizer, seed: int) -> EnvRollout:

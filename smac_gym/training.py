@@ -4,9 +4,10 @@
   mapping keyed by env id (no evaluated strings: activation functions are
   named, ``tanh`` or ``relu``);
 - `make_vec_env` builds the training vector env: subprocess envs (one per
-  core, each pinned to its own, `smac_gym.vec_env`), each on a mix of courses
-  drawn from its seeded ``np_random``, ``VecNormalize`` on the observations
-  (and rewards), then ``VecFrameStack``;
+  core; collecting PPO's rollouts themselves, `smac_gym.rollouts`, or pinned
+  to a CPU each, `smac_gym.vec_env`), each on a mix of courses drawn from its
+  seeded ``np_random``, ``VecNormalize`` on the observations (and rewards),
+  then ``VecFrameStack``;
 - `CourseEvalCallback` evaluates the model being trained on fixed, seeded
   courses (the paper's obstacles) with the same `smac_gym.learned.LearnedPolicy`
   and `smac_gym.evaluation.run_episode` as the baseline evaluation, and logs

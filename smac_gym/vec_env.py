@@ -6,6 +6,10 @@
   env's process on its own CPU and, where a CPU holds nothing but one env (or
   nothing but the learner), busy-waiting instead of sleeping between steps.
 
+These matter most to SB3's lockstep loop (``agents/train.py --lockstep``), where
+the learner and the envs exchange messages at every step; `smac_gym.rollouts`
+builds on `PinnedSubprocVecEnv` for rollouts collected in the env processes.
+
 Why busy-wait: on this project's 2-core reference machine (a VM on a shared
 host) a process that sleeps between steps leaves its virtual CPU idle, and
 waking it costs time.  In a one-off ping-pong test between two pinned

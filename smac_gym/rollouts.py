@@ -7,9 +7,9 @@ the learner shares a CPU with one env, so each vector step costs the
 learner's work plus an env step, one after the other (README, "Training
 throughput").  Here instead:
 
-- `RolloutVecEnv` is the pinned subprocess vector env
-  (`smac_gym.vec_env.PinnedSubprocVecEnv`) whose processes also answer a
-  ``rollout`` command: the env's process receives the policy and the
+- `RolloutVecEnv` is the subprocess vector env of `smac_gym.vec_env`
+  (``PinnedSubprocVecEnv``, pinned or left to the scheduler) whose processes
+  also answer a ``rollout`` command: the env's process receives the policy and the
   observation statistics, steps its env ``n_steps`` times on its own with
   the policy's sampled actions (the normalised, frame-stacked observations
   and the automatic resets of SB3's ``VecNormalize``, ``VecFrameStack`` and

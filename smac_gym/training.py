@@ -138,14 +138,12 @@ def make_vec_env(
     if n_envs > 1:
         env_fns = [partial(_training_env, k, seed, env_id, residual, kwargs)
                    for k in range(n_envs)]
+        places = [cpus[k % len(cpus)] for k in range(n_envs)] if cpus else None
         if rollouts:
-            places: list[int | None] = ([cpus[k % len(cpus)] for k in range(n_envs)] if cpus
-                                        else [None] * n_envs)
-            venv: VecEnv = RolloutVecEnv(env_fns, places, learner_cpu if cpus else None,
-                                         frame_stack, spin)
-        elif cpus:
-            venv = PinnedSubprocVecEnv(env_fns, [cpus[k % len(cpus)] for k in range(n_envs)],
-                                       learner_cpu, spin)
+            venv: VecEnv = RolloutVecEnv(env_fns, places or [None] * n_envs,
+                                         learner_cpu if places else None, frame_stack, spin)
+        elif places:
+            venv = PinnedSubprocVecEnv(env_fns, places, learner_cpu, spin)
         else:
             venv = SubprocVecEnv(env_fns)
     else:

@@ -64,11 +64,15 @@ class ObservationNormalizer:
         self.clip = float(clip)
 
     @classmethod
+    def identity(cls, dim: int) -> ObservationNormalizer:
+        """A normaliser of ``dim``-long observations that changes nothing."""
+        return cls(np.zeros(dim), np.ones(dim), np.inf, 0.0)
+
+    @classmethod
     def from_vec_normalize(cls, vec_normalize: Any) -> ObservationNormalizer:
         """From a live (or unpickled) SB3 ``VecNormalize``; copies its current statistics."""
         if not vec_normalize.norm_obs:
-            dim = vec_normalize.observation_space.shape[0]
-            return cls(np.zeros(dim), np.ones(dim), np.inf, 0.0)
+            return cls.identity(vec_normalize.observation_space.shape[0])
         rms = vec_normalize.obs_rms
         return cls(rms.mean.copy(), rms.var.copy(), vec_normalize.clip_obs, vec_normalize.epsilon)
 

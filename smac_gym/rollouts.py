@@ -247,22 +247,16 @@ class RolloutVecEnv(PinnedSubprocVecEnv):
                  spin_s: float = SPIN_S) -> None:
         super().__init__(env_fns, cpus, learner_cpu, spin, spin_s, worker=_rollout_worker,
                          worker_args=(frame_stack,))
-        self.frame_stack = frame_stack
 
     def collect(self, n_steps: int, policy: ActorCriticPolicy, normalizer: ObservationNormalizer,
                 seeds: Sequence[int]) -> list[EnvRollout]:
         """Each env's rollout of ``n_steps`` steps with ``policy`` (sent to every process)."""
         # pickled here: through the pipe, torch would move the parameters into shared memory
-        weights = pickle.dumps(policy)
+        pickled = pickle.dumps(policy)
         for remote, seed in zip(self.remotes, seeds, strict=True):
-            remote.send(("rollout", {"n_steps": n_steps, "policy": weights,
+            remote.send(("rollout", {"n_steps": n_steps, "policy": pickled,
                                      "normalizer": normalizer, "seed": int(seed)}))
         return [remote.recv() for remote in self.remotes]
-
-
-def identity_normalizer(dim: int) -> ObservationNormalizer:
-    """An `ObservationNormalizer` that changes nothing (no ``VecNormalize``)."""
-    return ObservationNormalizer(np.zeros(dim), np.ones(dim), np.inf, 0.0)
 
 
 class RolloutPPO(PPO):
@@ -287,7 +281,7 @@ class RolloutPPO(PPO):
         vec_normalize = self.get_vec_normalize_env()
         dim = envs.observation_space.shape[0]  # type: ignore[index]
         normalizer = (ObservationNormalizer.from_vec_normalize(vec_normalize)
-                      if vec_normalize is not None else identity_normalizer(dim))
+                      if vec_normalize is not None else ObservationNormalizer.identity(dim))
         seeds = torch.randint(2**31 - 1, (envs.num_envs,)).tolist()
         rollouts = envs.collect(n_rollout_steps, self.policy, normalizer, seeds)
 

@@ -24,8 +24,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import smac_gym  # noqa: E402,F401
-from smac_gym.evaluation import POLICIES, learned_name, run_episode  # noqa: E402
-from smac_gym.learned import load_config  # noqa: E402
+from smac_gym.evaluation.episode import run_episode  # noqa: E402
+from smac_gym.policies.learned import load_config  # noqa: E402
+from smac_gym.policies.registry import POLICIES, learned_name  # noqa: E402
 
 COLOURS = {"uniform": "tab:gray", "smac": "tab:orange", "oracle": "tab:blue"}
 METRICS = (("return", "mean_reward", "return"), ("slip_per_meter", "slip_per_meter",

@@ -9,11 +9,10 @@ Hyperparameters come from ``agents/hyperparams/<algo>.yml``, keyed by env id;
 are drawn from the presets and ``random`` terrain at every reset (the
 ``env_kwargs.terrain`` list), from each env's seeded RNG.  With an
 ``imitation`` entry (PPO), the actor first imitates a teacher by DAgger
-(`smac_gym.imitation`) and PPO goes on from it, its first
-``imitation.critic_warmup`` steps training the critic only.  With several envs,
-PPO's rollouts are collected in the env processes, each running the policy
-(`smac_gym.rollouts`; ``--lockstep``: SB3's own loop).  The output folder
-receives::
+(`smac_gym.rl.imitation`) and PPO goes on from it, its first
+``imitation.critic_warmup`` steps training the critic only.  PPO's rollouts
+are collected in the env processes, each running the policy
+(`smac_gym.rl.rollouts`).  The output folder receives::
 
     model.zip, vecnormalize.pkl   the final model and its observation statistics
     config.yml                    the resolved configuration
@@ -23,8 +22,8 @@ receives::
     checkpoints/                  periodic checkpoints (model + statistics), for --resume
     tb/                           TensorBoard logs (tensorboard --logdir <out>/tb)
 
-`smac_gym.learned.LearnedPolicy.load` (and ``baselines/evaluate.py --policies
-ppo --model <out>``) loads the folder.
+`smac_gym.policies.learned.LearnedPolicy.load` (and ``baselines/evaluate.py --policies
+ppo --model <out>``) loads the folder.  The recipe and its reasons: ``docs/training.md``.
 """
 
 from __future__ import annotations
@@ -44,11 +43,12 @@ import torch
 import yaml
 from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
 
-from smac_gym.evaluation import PAPER_SUITE, ROVERS
-from smac_gym.imitation import imitate
-from smac_gym.learned import ALGOS, algorithm
-from smac_gym.rollouts import RolloutPPO
-from smac_gym.training import (
+from smac_gym.evaluation.summary import PAPER_SUITE, ROVERS
+from smac_gym.policies.learned import ALGOS
+from smac_gym.rl.imitation import imitate
+from smac_gym.rl.models import algorithm
+from smac_gym.rl.rollouts import RolloutPPO
+from smac_gym.rl.training import (
     CourseEvalCallback,
     CriticWarmup,
     course_kwargs,
@@ -57,7 +57,6 @@ from smac_gym.training import (
     make_vec_env,
     policy_kwargs,
 )
-from smac_gym.vec_env import cpu_plan, pinned
 
 ROOT = Path(__file__).resolve().parents[1]
 HYPERPARAMS = ROOT / "agents" / "hyperparams"
@@ -79,15 +78,6 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--no-imitation", action="store_true", help="skip the YAML's imitation "
                         "phase (RL from a fresh policy)")
-    parser.add_argument("--pin", action=argparse.BooleanOptionalAction, default=None,
-                        help="each subprocess env on its own CPU, the learner on the next free "
-                        "one or beside the last env (Linux), or --no-pin: left to the scheduler "
-                        "(default: pinned with --lockstep only, where it was measured faster)")
-    parser.add_argument("--no-spin", action="store_true", help="pinned processes sleep while "
-                        "they wait (default: those alone on a CPU busy-wait; smac_gym.vec_env)")
-    parser.add_argument("--lockstep", action="store_true", help="PPO: SB3's own rollout loop, "
-                        "the learner computing every step's actions (default with several envs: "
-                        "each env process runs the policy itself; smac_gym.rollouts)")
     args = parser.parse_args(argv)
     if args.out is None:
         rover = args.env_id.split("/")[-1].split("-")[0].lower()
@@ -104,7 +94,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
 def resolve_config(args: argparse.Namespace) -> dict[str, Any]:
     """The YAML's entry for the env id with the command line's overrides applied."""
     path = args.hyperparams or HYPERPARAMS / f"{args.algo}.yml"
-    config = load_hyperparams(path, args.env_id)
+    config = load_hyperparams(path, args.env_id, args.algo)
     if args.timesteps is not None:
         config["n_timesteps"] = args.timesteps
     if args.n_envs is not None:
@@ -186,50 +176,45 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     # the policy's Normal distribution checks its arguments at every step otherwise (~40 µs)
     torch.distributions.Distribution.set_default_validate_args(False)
 
-    in_envs = args.algo == "ppo" and not args.lockstep and config["n_envs"] > 1
-    pinning = cpu_plan(config["n_envs"], not in_envs if args.pin is None else args.pin)
-    with pinned(pinning["learner"] if pinning else None):
-        stats = checkpoint_statistics(args.resume) if args.resume else None
-        env = make_vec_env(config["env_id"], config["n_envs"], args.seed, config["env_kwargs"],
-                           config.get("normalize"), config["frame_stack"], vec_normalize=stats,
-                           residual=config.get("residual"),
-                           cpus=pinning["envs"] if pinning else None,
-                           learner_cpu=pinning["learner"] if pinning else None,
-                           spin=not args.no_spin, rollouts=in_envs)
-        algo = RolloutPPO if args.algo == "ppo" else algorithm(args.algo)
-        if args.resume:
-            model = algo.load(args.resume, env=env, device="cpu", tensorboard_log=str(out / "tb"))
-        else:
-            model = algo(config.get("policy", "MlpPolicy"), env, seed=args.seed, device="cpu",
-                         policy_kwargs=policy_kwargs(config), tensorboard_log=str(out / "tb"),
-                         verbose=0, **(config.get("algo_kwargs") or {}))
-        imitation = None
-        if config.get("imitation") and not args.resume:
-            imitation = run_imitation(model, config, out)
-        evaluation = config.get("eval") or {}
-        callbacks = [CourseEvalCallback(
-            config["env_id"], evaluation.get("courses", [c for c in PAPER_SUITE if c[1] == "high"]),
-            evaluation.get("episodes", 2), evaluation.get("seed", 1000),
-            max(evaluation.get("freq", 20_000), 1), config["frame_stack"], out / "evaluations.json",
-            {k: v for k, v in config["env_kwargs"].items() if k not in ("terrain", "friction")},
-            config.get("residual"), verbose=1)]
-        warmup = (config.get("imitation") or {}).get("critic_warmup", 0)
-        if warmup:
-            callbacks.append(CriticWarmup(warmup))
-        if config.get("checkpoint_freq"):
-            callbacks.append(CheckpointCallback(
-                max(config["checkpoint_freq"] // config["n_envs"], 1), str(out / "checkpoints"),
-                name_prefix=args.algo, save_vecnormalize=True))
+    rollouts = args.algo == "ppo"  # PPO collects its rollouts in the env processes
+    stats = checkpoint_statistics(args.resume) if args.resume else None
+    env = make_vec_env(config["env_id"], config["n_envs"], args.seed, config["env_kwargs"],
+                       config.get("normalize"), config["frame_stack"], vec_normalize=stats,
+                       residual=config.get("residual"), rollouts=rollouts)
+    algo = RolloutPPO if rollouts else algorithm(args.algo)
+    if args.resume:
+        model = algo.load(args.resume, env=env, device="cpu", tensorboard_log=str(out / "tb"))
+    else:
+        model = algo(config.get("policy", "MlpPolicy"), env, seed=args.seed, device="cpu",
+                     policy_kwargs=policy_kwargs(config), tensorboard_log=str(out / "tb"),
+                     verbose=0, **(config.get("algo_kwargs") or {}))
+    imitation = None
+    if config.get("imitation") and not args.resume:
+        imitation = run_imitation(model, config, out)
+    evaluation = config.get("eval") or {}
+    callbacks = [CourseEvalCallback(
+        config["env_id"], evaluation.get("courses", [c for c in PAPER_SUITE if c[1] == "high"]),
+        evaluation.get("episodes", 2), evaluation.get("seed", 1000),
+        max(evaluation.get("freq", 20_000), 1), config["frame_stack"], out / "evaluations.json",
+        {k: v for k, v in config["env_kwargs"].items() if k not in ("terrain", "friction")},
+        config.get("residual"), verbose=1)]
+    warmup = (config.get("imitation") or {}).get("critic_warmup", 0)
+    if warmup:
+        callbacks.append(CriticWarmup(warmup))
+    if config.get("checkpoint_freq"):
+        callbacks.append(CheckpointCallback(
+            max(config["checkpoint_freq"] // config["n_envs"], 1), str(out / "checkpoints"),
+            name_prefix=args.algo, save_vecnormalize=True))
 
-        started = time.perf_counter()
-        done_before = model.num_timesteps
-        remaining = max(config["n_timesteps"] - done_before, 0)
-        model.learn(remaining, callback=CallbackList(callbacks), tb_log_name=args.algo,
-                    reset_num_timesteps=args.resume is None, progress_bar=not args.no_progress)
-        wall = time.perf_counter() - started
-        model.save(out / "model.zip")
-        model.get_vec_normalize_env().save(str(out / "vecnormalize.pkl"))
-        env.close()
+    started = time.perf_counter()
+    done_before = model.num_timesteps
+    remaining = max(config["n_timesteps"] - done_before, 0)
+    model.learn(remaining, callback=CallbackList(callbacks), tb_log_name=args.algo,
+                reset_num_timesteps=args.resume is None, progress_bar=not args.no_progress)
+    wall = time.perf_counter() - started
+    model.save(out / "model.zip")
+    model.get_vec_normalize_env().save(str(out / "vecnormalize.pkl"))
+    env.close()
 
     eval_time = callbacks[0].seconds
     steps = model.num_timesteps - done_before
@@ -245,9 +230,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
         "fps_excluding_evaluation": round(steps / max(wall - eval_time, 1e-9), 1),
         "machine": machine(),
         "torch_threads": torch.get_num_threads(),
-        "cpu_pinning": pinning,
-        "busy_wait": getattr(env.unwrapped, "busy_waits", False),
-        "rollouts": "in the env processes" if in_envs else "lockstep",
+        "rollouts": "in the env processes" if rollouts else "SB3's loop",
         "versions": {name: metadata.version(name) for name in
                      ("smac_gym", "stable_baselines3", "torch", "gymnasium", "pybullet",
                       "numpy")},

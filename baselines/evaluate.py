@@ -15,7 +15,7 @@ same course and seed drove the same ground), ``run.json`` (command line, seeds,
 versions) and the
 figures: profiled vs true wheel paths (paper Fig. 5), wheel centres against
 time (Fig. 6), commanded vs ideal wheel speeds (Fig. 7), belief snapshots
-(Fig. 3) and slip/energy bars.  Metrics: see `smac_gym.metrics`.  The same
+(Fig. 3) and slip/energy bars.  Metrics: see `smac_gym.evaluation.metrics`.  The same
 ``--seed`` gives the same table whatever ``--workers``.
 """
 
@@ -37,19 +37,13 @@ from typing import Any
 from tqdm import tqdm
 
 import smac_gym  # noqa: F401  (registers the environments)
-from smac_gym import plots
-from smac_gym.evaluation import (
-    LEARNED,
-    METRICS,
-    PAPER_SUITE,
-    POLICIES,
-    ROVERS,
-    Trace,
-    evaluate,
-    format_table,
-)
-from smac_gym.ground import GROUND_PRESETS
-from smac_gym.terrain import PRESETS
+from smac_gym.evaluation import plots
+from smac_gym.evaluation.episode import Trace
+from smac_gym.evaluation.summary import METRICS, PAPER_SUITE, ROVERS, evaluate, format_table
+from smac_gym.policies.learned import rl_models
+from smac_gym.policies.registry import LEARNED, POLICIES
+from smac_gym.rover.ground import GROUND_PRESETS
+from smac_gym.rover.terrain import PRESETS
 
 #: The shipped models: agents/trained/<algo>_<rover>.
 TRAINED = Path(__file__).resolve().parents[1] / "agents" / "trained"
@@ -87,12 +81,17 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     if args.model is not None and len(learned) != 1:
         parser.error("--model needs exactly one learned policy in --policies "
                      f"({', '.join(LEARNED)})")
+    if learned:
+        try:
+            rl_models()
+        except ModuleNotFoundError as error:
+            parser.error(str(error))
     for policy in learned:
         for rover in args.rovers:
             folder = model_folder(args, policy, rover)
             if not (folder / "config.yml").is_file():
                 parser.error(f"no {policy} model for {rover} in {folder}; train one with "
-                             "agents/train.py (README: Learned policies) or pass --model PATH")
+                             "agents/train.py (docs/training.md) or pass --model PATH")
     return args
 
 

@@ -1,4 +1,4 @@
-"""The README's SMAC figure: profiled vs true wheel-centre path on the paper's obstacles.
+"""The SMAC figure of docs/smac.md: profiled vs true wheel-centre path on the paper's obstacles.
 
     python baselines/smac_figure.py --out docs/smac_profile.png
 

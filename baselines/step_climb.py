@@ -7,7 +7,7 @@ Per seed (the evaluation's seeds, high friction), prints the slip per metre of
 the episode, the control step at which each front wheel centre first rose
 3 mm above its start height, the difference (right minus left; 0 = together)
 and the body's yaw (degrees) the step before the first front wheel rose.
-README, "PPO from scratch, and why the step defeated it", reads this table.
+``docs/training.md`` ("Why imitation first") and the changelog's record read this table.
 """
 
 from __future__ import annotations
@@ -22,9 +22,10 @@ import numpy as np
 from evaluate import model_folder  # baselines/evaluate.py, beside this script
 
 import smac_gym  # noqa: F401  (registers the environments)
-from smac_gym import metrics
-from smac_gym.evaluation import LEARNED, POLICIES, ROVERS, make_policy
-from smac_gym.geometry import WHEEL_ORDER
+from smac_gym.evaluation import metrics
+from smac_gym.evaluation.summary import ROVERS
+from smac_gym.policies.registry import LEARNED, POLICIES, make_policy
+from smac_gym.rover.geometry import WHEEL_ORDER
 
 #: A front wheel has left the floor when its centre is this much above its start height, m.
 RISE = 0.003
@@ -42,7 +43,7 @@ def climb(env: gym.Env, policy: Any, seed: int) -> dict[str, float]:
     start = info["wheel_centres"][_FRONTS, 2]
     infos = []
     while True:
-        action, _ = policy.predict(observation, deterministic=True)
+        action, _ = policy.predict(observation, episode_start=not infos, deterministic=True)
         observation, _, terminated, truncated, info = env.step(action)
         infos.append(info)
         if terminated or truncated:

@@ -6,13 +6,18 @@ Importing the package registers the environments with Gymnasium::
     import smac_gym  # noqa: F401
 
     env = gym.make("smac_gym/RockerBogie-v0", terrain="hill", friction="high")
+
+Subpackages: `smac_gym.rover` (the env and its world), `smac_gym.smac` (the
+estimator and controller), `smac_gym.policies` (uniform, SMAC, oracle, learned),
+`smac_gym.evaluation` (episodes, metrics, tables, figures) and `smac_gym.rl`
+(training; the only one that needs torch and stable-baselines3).
 """
 
 from gymnasium.envs.registration import register
 
-from smac_gym.geometry import WHEEL_ORDER, RoverGeometry
-from smac_gym.ground import GROUND_PRESETS, Ground
-from smac_gym.terrain import PRESETS, Terrain
+from smac_gym.rover.geometry import WHEEL_ORDER, RoverGeometry
+from smac_gym.rover.ground import GROUND_PRESETS, Ground
+from smac_gym.rover.terrain import PRESETS, Terrain
 
 __version__ = "0.1.0"
 
@@ -21,13 +26,13 @@ MAX_EPISODE_STEPS = 1000
 
 register(
     id="smac_gym/RockerBogie-v0",
-    entry_point="smac_gym.env:RoverEnv",
+    entry_point="smac_gym.rover.env:RoverEnv",
     max_episode_steps=MAX_EPISODE_STEPS,
     kwargs={"rover": "rocker_bogie"},
 )
 register(
     id="smac_gym/Crab-v0",
-    entry_point="smac_gym.env:RoverEnv",
+    entry_point="smac_gym.rover.env:RoverEnv",
     max_episode_steps=MAX_EPISODE_STEPS,
     kwargs={"rover": "crab"},
 )

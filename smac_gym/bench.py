@@ -20,7 +20,10 @@ The env step and the bare physics steps alternate, block by block, and the
 medians are reported.
 ``--collision`` adds the measurement behind the terrain's collision
 representation: a heightfield at several resolutions against convex pieces.
-With ``--json`` the last line printed is one JSON object.
+Figures past their target are marked ``MISSED``; ``--check`` makes the
+command exit with status 1 when any is.  With ``--json`` the last line
+printed is one JSON object (``missed`` lists the figures past their target).
+Measurements and how to read them: ``docs/performance.md``.
 """
 
 from __future__ import annotations
@@ -35,15 +38,14 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-import pybullet
 
 import smac_gym  # noqa: F401  (registers the environments)
-from smac_gym.assets import urdf_path
-from smac_gym.geometry import RoverGeometry
-from smac_gym.ground import Ground
 from smac_gym.policies import SMACPolicy, UniformSpeedPolicy
-from smac_gym.sim import TRACK_COLUMN_SPACING, TRACK_COLUMNS, RoverSim
-from smac_gym.terrain import COURSE_X, RESOLUTION, Terrain
+from smac_gym.rover.assets import urdf_path
+from smac_gym.rover.geometry import RoverGeometry
+from smac_gym.rover.ground import Ground
+from smac_gym.rover.sim import TRACK_COLUMN_SPACING, TRACK_COLUMNS, RoverSim
+from smac_gym.rover.terrain import COURSE_X, RESOLUTION, Terrain
 
 
 def _time_steps(env: gym.Env, blocks: int) -> tuple[float, float]:
@@ -144,13 +146,13 @@ def _replace_ground(sim: RoverSim, kind: str, resolution: float) -> None:
     if kind == "heightfield":
         data = np.repeat(np.where(x >= 1.0, 0.08, 0.0)[:, None], TRACK_COLUMNS, axis=1)
         shape = client.createCollisionShape(
-            pybullet.GEOM_HEIGHTFIELD, meshScale=[resolution, TRACK_COLUMN_SPACING, 1.0],
+            client.GEOM_HEIGHTFIELD, meshScale=[resolution, TRACK_COLUMN_SPACING, 1.0],
             heightfieldData=data.T.ravel().tolist(), numHeightfieldRows=len(x),
             numHeightfieldColumns=TRACK_COLUMNS)
         bodies = [client.createMultiBody(0, shape, basePosition=[x.mean(), 0.0, 0.04])]
     else:  # convex pieces: a plane, and a box whose face is the step
-        plane = client.createCollisionShape(pybullet.GEOM_PLANE)
-        box = client.createCollisionShape(pybullet.GEOM_BOX, halfExtents=[3.0, 1.0, 0.04])
+        plane = client.createCollisionShape(client.GEOM_PLANE)
+        box = client.createCollisionShape(client.GEOM_BOX, halfExtents=[3.0, 1.0, 0.04])
         bodies = [client.createMultiBody(0, plane),
                   client.createMultiBody(0, box, basePosition=[4.0, 0.0, 0.04])]
     for body in bodies:
@@ -184,31 +186,56 @@ def compare_collision(seconds: float = 12.0) -> list[dict[str, Any]]:
     return rows
 
 
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+#: Targets: figure -> (comparison, bound), e.g. ``("<=", 1.10)``.
+TARGETS: dict[str, tuple[str, float]] = {
+    "env_step_over_physics": ("<=", 1.10), "real_time_factor": (">=", 15.0),
+    "reset_ms": ("<=", 5.0), "smac_update_us": ("<=", 100.0),
+    "smac_share_of_env_step": ("<=", 0.05),
+}
+
+
+def missed(result: dict[str, Any]) -> list[str]:
+    """The figures of ``result`` that miss their `TARGETS`."""
+    return [key for key, (comparison, bound) in TARGETS.items() if key in result
+            and not (result[key] <= bound if comparison == "<=" else result[key] >= bound)]
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the benchmark and print it; returns the exit status (1: ``--check`` and a miss)."""
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0],
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument("--json", action="store_true", help="print one JSON object last")
     parser.add_argument("--blocks", type=int, default=2000,
                         help="alternating env-step / physics timing blocks")
     parser.add_argument("--collision", action="store_true",
                         help="also compare heightfield resolutions with convex pieces")
+    parser.add_argument("--check", action="store_true",
+                        help="exit with status 1 if a figure misses its target")
     args = parser.parse_args(argv)
     result = run(blocks=args.blocks)
     if args.collision:
         result["collision"] = compare_collision()
+    result["missed"] = missed(result)
+    status = 1 if args.check and result["missed"] else 0
     if args.json:
         print(json.dumps(result))
-        return
-    targets = {"env_step_over_physics": "≤ 1.10", "real_time_factor": "≥ 15",
-               "reset_ms": "≤ 5", "smac_update_us": "≤ 100", "smac_share_of_env_step": "≤ 0.05"}
+        return status
     print(f"{'figure':<26}{'value':>14}  target")
     for key, value in result.items():
-        if key != "collision":
-            print(f"{key:<26}{value!s:>14}  {targets.get(key, '')}")
+        if key in ("collision", "missed"):
+            continue
+        comparison, bound = TARGETS.get(key, ("", ""))
+        target = f"{comparison.replace('<=', '≤').replace('>=', '≥')} {bound}" if comparison else ""
+        mark = "  MISSED" if key in result["missed"] else ""
+        print(f"{key:<26}{value!s:>14}  {target}{mark}")
     for row in result.get("collision", []):
         print(f"  {row['representation']:<14} {row['resolution_m']:.3f} m: "
               f"{row['physics_steps_per_s']:>6} steps/s, step face run {row['step_face_run_m']} m,"
               f" climbed {row['climbed']}")
+    if result["missed"]:
+        print(f"missed: {', '.join(result['missed'])}")
+    return status
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -1,12 +1,24 @@
 import json
 
+import pytest
+
 from smac_gym import bench
 
 
+@pytest.mark.integration
 def test_bench_prints_one_json_object_last(capsys):
-    bench.main(["--json", "--blocks", "50"])
+    status = bench.main(["--json", "--blocks", "50", "--check"])
     figures = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert status == (1 if figures["missed"] else 0)
     for key in ("physics_steps_per_s", "env_steps_per_s", "substeps", "real_time_factor",
                 "reset_ms", "reset_new_terrain_ms", "smac_update_us", "smac_share_of_env_step"):
         assert figures[key] > 0, key
     assert figures["substeps"] == 12
+
+
+def test_missed_targets_are_named():
+    figures = {"env_step_over_physics": 1.2, "real_time_factor": 20.0, "reset_ms": 0.1,
+               "smac_update_us": 90.0, "smac_share_of_env_step": 0.06}
+    assert bench.missed(figures) == ["env_step_over_physics", "smac_share_of_env_step"]
+    assert bench.missed({**figures, "env_step_over_physics": 1.1,
+                         "smac_share_of_env_step": 0.05}) == []

@@ -1,49 +1,48 @@
-# PPO residual on SMAC (`smac+ppo`): ppo_scratch.yml as it was before zero_mean, with one change:
+# A smac_gym training recipe (agents/train.py --hyperparams; see ppo.yml for the format):
+# PPO residual on SMAC (`smac+ppo`), ppo_scratch.yml as it was before zero_mean with one change:
 # the policy corrects SMAC's wheel speeds instead of uniform speed.
 # agents/trained/smac_ppo_rocker_bogie is the product of
 #   python agents/train.py --algo ppo --hyperparams agents/hyperparams/smac_ppo.yml \
 #       --out agents/trained/smac_ppo_rocker_bogie --no-progress
-# Keyed by env id (read by agents/train.py --hyperparams).
-smac_gym/RockerBogie-v0: &rover
-  n_timesteps: 400000          # as ppo_scratch.yml
-  n_envs: 2                     # one subprocess env per core of the 2-core reference machine
-  frame_stack: 2                # the model sees the last 2 observations (suspension rates)
-  env_kwargs:
-    # one course drawn per episode from each env's seeded RNG
-    terrain: [flat, step, hill, smooth_step, rocks, random]
-    friction: high
-  residual:                     # the action corrects SMAC's speeds: command = base + scale * action
-    base: smac
-    scale: 0.5                  # fractions of omega_max: up to 2 rad/s either way
-    deadband: 0.04              # |action| < 0.04 keeps SMAC's speed (stiff servos fight)
-  normalize:                    # SB3 VecNormalize
-    norm_obs: true
-    norm_reward: true
-    clip_obs: 10.0
-    gamma: 0.95
-  policy: MlpPolicy
-  policy_kwargs:
-    net_arch: {pi: [64, 64], vf: [64, 64]}
-    activation_fn: tanh
-    log_std_init: -3.0          # sigma 0.05 of the correction range (0.1 rad/s) to start with
-  algo_kwargs:
-    n_steps: 1024               # per env: 2048 transitions per update
-    batch_size: 256
-    n_epochs: 10
-    learning_rate: 2.0e-4
-    target_kl: 0.02             # stop an update's epochs early past 1.5 x this: with sigma ~0.04
-                                # the unconstrained updates clipped half the samples and the
-                                # step-course slip jumped back above uniform's
-    gamma: 0.95                 # slip and energy are paid at once: a short horizon (1 s)
-    gae_lambda: 0.9
-    clip_range: 0.2
-    ent_coef: 0.0
-    max_grad_norm: 0.5
-  eval:                         # the evaluation callback: the paper's obstacles, fixed seeds
-    courses: [[step, high], [hill, high], [smooth_step, high]]
-    episodes: 2
-    seed: 1000
-    freq: 25000
-  checkpoint_freq: 100000
-
-smac_gym/Crab-v0: *rover
+algo: ppo
+env_ids: [smac_gym/RockerBogie-v0, smac_gym/Crab-v0]
+n_timesteps: 400000          # as ppo_scratch.yml
+n_envs: 2                     # one subprocess env per core of the 2-core reference machine
+frame_stack: 2                # the model sees the last 2 observations (suspension rates)
+env_kwargs:
+  # one course drawn per episode from each env's seeded RNG
+  terrain: [flat, step, hill, smooth_step, rocks, random]
+  friction: high
+residual:                     # the action corrects SMAC's speeds: command = base + scale * action
+  base: smac
+  scale: 0.5                  # fractions of omega_max: up to 2 rad/s either way
+  deadband: 0.04              # |action| < 0.04 keeps SMAC's speed (stiff servos fight)
+normalize:                    # SB3 VecNormalize
+  norm_obs: true
+  norm_reward: true
+  clip_obs: 10.0
+  gamma: 0.95
+policy: MlpPolicy
+policy_kwargs:
+  net_arch: {pi: [64, 64], vf: [64, 64]}
+  activation_fn: tanh
+  log_std_init: -3.0          # sigma 0.05 of the correction range (0.1 rad/s) to start with
+algo_kwargs:
+  n_steps: 1024               # per env: 2048 transitions per update
+  batch_size: 256
+  n_epochs: 10
+  learning_rate: 2.0e-4
+  target_kl: 0.02             # stop an update's epochs early past 1.5 x this: with sigma ~0.04
+                              # the unconstrained updates clipped half the samples and the
+                              # step-course slip jumped back above uniform's
+  gamma: 0.95                 # slip and energy are paid at once: a short horizon (1 s)
+  gae_lambda: 0.9
+  clip_range: 0.2
+  ent_coef: 0.0
+  max_grad_norm: 0.5
+eval:                         # the evaluation callback: the paper's obstacles, fixed seeds
+  courses: [[step, high], [hill, high], [smooth_step, high]]
+  episodes: 2
+  seed: 1000
+  freq: 25000
+checkpoint_freq: 100000

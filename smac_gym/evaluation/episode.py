@@ -1,0 +1,122 @@
+"""One evaluation episode: its metrics, and on request a trace of it for the figures.
+
+`run_episode` plays one seeded episode with any `smac_gym.policies.Policy` and
+returns its metrics (`smac_gym.evaluation.metrics`); SMAC's terrain and
+localization errors are added for `SMACPolicy`.  Every episode depends only on
+its (policy, course, seed).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import NDArray
+
+from smac_gym.evaluation import metrics
+from smac_gym.policies.base import Policy
+from smac_gym.policies.classical import OracleSpeedPolicy, SMACPolicy
+from smac_gym.rover.geometry import SIDES, WHEEL_ORDER
+
+#: Belief snapshots kept per traced episode.
+BELIEF_SNAPSHOTS = 6
+
+
+@dataclass
+class Trace:
+    """One episode, step by step, for plots (left side; SI units).
+
+    ``true_centres`` (n, 3, 2): x, z of the left front, middle and rear wheel
+    centres; ``estimated_centres`` the same from SMAC's estimate (NaN for other
+    policies); ``commands`` and ``ideal`` (n, 3): the wheel speeds commanded and
+    the oracle's at the same state, rad/s; ``beliefs``: (time, grid, belief,
+    true middle x) snapshots; ``profile`` and ``true_path``: SMAC's final
+    profile and the true wheel-centre path, (x, z).
+    """
+
+    policy: str
+    terrain: str
+    friction: str
+    dt: float
+    true_centres: list[NDArray] = field(default_factory=list)
+    estimated_centres: list[NDArray] = field(default_factory=list)
+    commands: list[NDArray] = field(default_factory=list)
+    ideal: list[NDArray] = field(default_factory=list)
+    beliefs: list[tuple[float, NDArray, NDArray, float]] = field(default_factory=list)
+    profile: tuple[NDArray, NDArray] | None = None
+    true_path: tuple[NDArray, NDArray] | None = None
+
+
+_LEFT = [WHEEL_ORDER.index(f"{p}_left") for p in ("front", "middle", "rear")]
+
+
+def _record(trace: Trace, policy: Any, oracle: OracleSpeedPolicy, observation: NDArray,
+            info: dict[str, Any], step: int, action: NDArray) -> None:
+    rover = oracle.rover
+    trace.true_centres.append(info["wheel_centres"][_LEFT][:, [0, 2]].copy())
+    trace.commands.append(action[:3] * rover.max_wheel_speed)
+    trace.ideal.append(oracle.predict(observation)[0][:3] * rover.max_wheel_speed)
+    estimate = np.full((3, 2), np.nan)
+    if isinstance(policy, SMACPolicy):
+        estimator = policy.estimator
+        x = estimator.position("left")
+        z = estimator.profiles["left"].height(x)
+        (fx, fz), (bx, bz) = estimator.offsets["left"]
+        estimate = np.array([[x + fx, z + fz], [x, z], [x + bx, z + bz]])
+        if step % 25 == 0 and len(trace.beliefs) < BELIEF_SNAPSHOTS:
+            grid, belief = policy.belief("left")
+            trace.beliefs.append((step * rover.dt, grid, belief, float(info["wheel_centres"][
+                _LEFT[1], 0])))
+    trace.estimated_centres.append(estimate)
+
+
+def run_episode(
+    env: gym.Env, policy: Policy, seed: int, trace: Trace | None = None
+) -> dict[str, float]:
+    """One episode from ``env.reset(seed=seed)``; returns its metrics (NaN where one does
+    not apply) and fills ``trace``.  The policy is told the episode's start."""
+    rover = env.unwrapped
+    observation, info = env.reset(seed=seed)
+    fronts = [info["wheel_centres"][WHEEL_ORDER.index(f"front_{s}"), 0] for s in SIDES]
+    middles = [WHEEL_ORDER.index(f"middle_{s}") for s in SIDES]
+    estimating = isinstance(policy, SMACPolicy)
+    oracle = OracleSpeedPolicy(env) if trace is not None else None
+    infos, location_errors, total = [], [], 0.0
+    while True:
+        action, _ = policy.predict(observation, episode_start=not infos, deterministic=True)
+        if estimating:  # the estimate from this observation vs the truth when it was taken
+            location_errors += [policy.position_estimate(s) - info["wheel_centres"][k, 0]
+                                for s, k in zip(SIDES, middles, strict=True)]
+        if trace is not None and oracle is not None:
+            _record(trace, policy, oracle, observation, info, len(infos), np.asarray(action))
+        observation, reward, terminated, truncated, info = env.step(action)
+        infos.append(info)
+        total += reward
+        if terminated or truncated:
+            break
+    nan = float("nan")
+    result = {
+        "success_rate": float(info["is_success"]),
+        "slip_per_meter": metrics.slip_per_meter(infos, rover.dt),
+        "energy_per_meter": metrics.energy_per_meter(infos),
+        "time_to_goal": metrics.time_to_goal(infos, rover.dt),
+        "mean_reward": total,
+        "peak_wheel_torque": metrics.peak_wheel_torque(infos),
+        "peak_normal_force": metrics.peak_normal_force(infos),
+        "terrain_rmse_cm": nan,
+        "localization_rmse_cm": nan,
+    }
+    if estimating:
+        radius = rover.geometry.wheel_radius
+        paths = [rover.terrain.wheel_centre_path(radius, s) for s in SIDES]
+        result["terrain_rmse_cm"] = 100 * metrics.profile_rmse(
+            [policy.estimated_profile(s) for s in SIDES], paths, fronts)
+        result["localization_rmse_cm"] = 100 * metrics.rmse(location_errors)
+        if trace is not None:
+            trace.profile = policy.estimated_profile("left")
+            trace.true_path = paths[0]
+    return result
+
+

@@ -1,0 +1,121 @@
+"""The evaluation's figures (after the SMAC paper's), drawn from `Trace`s and summary rows.
+
+Each function writes one PNG and returns its path.  Matplotlib runs headless
+(Agg backend).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from smac_gym.evaluation.episode import Trace  # noqa: E402
+
+WHEELS = ("front", "middle", "rear")
+COLOURS = {"front": "tab:blue", "middle": "tab:orange", "rear": "tab:green",
+           "uniform": "tab:gray", "smac": "tab:orange", "oracle": "tab:blue"}
+
+
+def _save(fig: plt.Figure, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
+def wheel_paths(traces: Sequence[Trace], path: Path) -> Path:
+    """Fig. 5: estimated front, middle and rear wheel centres on the true path, per course."""
+    fig, axes = plt.subplots(1, len(traces), figsize=(4.3 * len(traces), 3.2), squeeze=False)
+    for ax, trace in zip(axes[0], traces, strict=True):
+        true = np.array(trace.true_centres)
+        estimate = np.array(trace.estimated_centres)
+        ax.plot(true[:, 1, 0], true[:, 1, 1], color="k", lw=2, label="true path")
+        for k, wheel in enumerate(WHEELS):
+            ax.plot(estimate[::3, k, 0], estimate[::3, k, 1], ".", ms=3, color=COLOURS[wheel],
+                    label=f"{wheel} (SMAC)")
+        ax.set_title(f"{trace.terrain}, {trace.friction}")
+        ax.set_xlabel("x (m)")
+    axes[0][0].set_ylabel("wheel-centre z (m)")
+    axes[0][0].legend(fontsize=7, loc="upper left")
+    fig.suptitle("Profiled vs true wheel-centre path (left side)")
+    return _save(fig, path)
+
+
+def wheel_xz_time(trace: Trace, path: Path) -> Path:
+    """Fig. 6: wheel-centre x and z against time, estimated vs true."""
+    fig, (ax_x, ax_z) = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
+    true = np.array(trace.true_centres)
+    estimate = np.array(trace.estimated_centres)
+    t = trace.dt * np.arange(len(true))
+    for k, wheel in enumerate(WHEELS):
+        for ax, j in ((ax_x, 0), (ax_z, 1)):
+            ax.plot(t, true[:, k, j], color=COLOURS[wheel], lw=1.5, label=f"{wheel} true")
+            ax.plot(t, estimate[:, k, j], color=COLOURS[wheel], lw=1, ls="--",
+                    label=f"{wheel} SMAC")
+    ax_x.set_ylabel("x (m)")
+    ax_z.set_ylabel("z (m)")
+    ax_z.set_xlabel("time (s)")
+    ax_x.legend(fontsize=7, ncol=3)
+    fig.suptitle(f"Wheel centres against time, {trace.terrain}, {trace.friction} (left side)")
+    return _save(fig, path)
+
+
+def wheel_speeds(traces: Sequence[Trace], path: Path) -> Path:
+    """Fig. 7: commanded vs ideal (oracle) wheel speeds against time, one row per policy."""
+    fig, axes = plt.subplots(len(traces), 1, figsize=(8, 2.3 * len(traces)), sharex=True,
+                             squeeze=False)
+    for ax, trace in zip(axes[:, 0], traces, strict=True):
+        commands, ideal = np.array(trace.commands), np.array(trace.ideal)
+        t = trace.dt * np.arange(len(commands))
+        for k, wheel in enumerate(WHEELS):
+            ax.plot(t, commands[:, k], color=COLOURS[wheel], lw=1.2, label=f"{wheel} commanded")
+            ax.plot(t, ideal[:, k], color=COLOURS[wheel], lw=0.8, ls=":", label=f"{wheel} ideal")
+        ax.set_ylabel(f"{trace.policy}\nω (rad/s)")
+    axes[0, 0].legend(fontsize=7, ncol=3)
+    axes[-1, 0].set_xlabel("time (s)")
+    first = traces[0]
+    fig.suptitle(f"Commanded vs ideal wheel speeds, {first.terrain}, {first.friction} (left side)")
+    return _save(fig, path)
+
+
+def beliefs(trace: Trace, path: Path) -> Path:
+    """Fig. 3: snapshots of the localization belief along a traverse."""
+    fig, ax = plt.subplots(figsize=(8, 3.2))
+    colours = plt.cm.viridis(np.linspace(0, 0.9, max(1, len(trace.beliefs))))
+    for (time, grid, belief, truth), colour in zip(trace.beliefs, colours, strict=True):
+        ax.plot(grid, belief, color=colour, label=f"t = {time:.1f} s")
+        ax.axvline(truth, color=colour, ls=":", lw=0.8)
+    ax.set_xlabel("middle wheel x (m)  (dotted: true position)")
+    ax.set_ylabel("probability")
+    ax.legend(fontsize=7)
+    ax.set_title(f"Localization belief snapshots, {trace.terrain}, {trace.friction} (left side)")
+    return _save(fig, path)
+
+
+def slip_energy_bars(rows: Sequence[dict[str, Any]], path: Path) -> Path:
+    """Slip and energy per metre by policy and course, with 95 % CI error bars."""
+    courses = list(dict.fromkeys((r["terrain"], r["friction"]) for r in rows))
+    policies = list(dict.fromkeys(r["policy"] for r in rows))
+    index = {(r["policy"], r["terrain"], r["friction"]): r for r in rows}
+    fig, axes = plt.subplots(1, 2, figsize=(12, 3.6))
+    width = 0.8 / len(policies)
+    for ax, key, label in ((axes[0], "slip_per_meter", "slip per metre (m/m)"),
+                           (axes[1], "energy_per_meter", "energy per metre (J/m)")):
+        for k, policy in enumerate(policies):
+            means = [index[(policy, *c)][key] for c in courses]
+            errors = [index[(policy, *c)][f"{key}_ci95"] for c in courses]
+            ax.bar(np.arange(len(courses)) + (k - (len(policies) - 1) / 2) * width, means, width,
+                   yerr=errors, capsize=2, color=COLOURS.get(policy), label=policy)
+        ax.set_xticks(np.arange(len(courses)), [f"{t}\n{f}" for t, f in courses], fontsize=8)
+        ax.set_ylabel(label)
+        ax.set_yscale("log")
+    axes[0].legend(fontsize=8)
+    fig.suptitle("Slip and energy per metre (mean ± 95 % CI)")
+    return _save(fig, path)

@@ -1,0 +1,91 @@
+"""Evaluation of a policy on a course over seeds: summary rows and their Markdown table.
+
+`evaluate` runs the seeds of one policy on one course with one rover and
+aggregates them into a row (means, 95 % confidence intervals, ``None`` where a
+metric does not apply); `format_table` prints rows as Markdown.  Results do
+not depend on how the work is split between processes.  The command line is
+``baselines/evaluate.py``.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from smac_gym.evaluation import metrics
+from smac_gym.evaluation.episode import Trace, run_episode
+from smac_gym.policies.registry import make_policy
+
+#: Rover names of the evaluation and their environment ids.
+ROVERS = {"rocker_bogie": "smac_gym/RockerBogie-v0", "crab": "smac_gym/Crab-v0"}
+#: The paper's suite: its indoor obstacles at high friction, and the sand pool.
+PAPER_SUITE: tuple[tuple[str, str], ...] = (
+    ("step", "high"), ("hill", "high"), ("smooth_step", "high"),
+    ("step", "sand"), ("hill", "sand"), ("rocks", "sand"),
+)
+#: Per-episode metrics, in table order.
+METRICS = ("success_rate", "slip_per_meter", "energy_per_meter", "time_to_goal", "mean_reward",
+           "peak_wheel_torque", "peak_normal_force", "terrain_rmse_cm", "localization_rmse_cm")
+
+
+def _mean(values: list[float]) -> float | None:
+    finite = [v for v in values if not math.isnan(v)]
+    return float(np.mean(finite)) if finite else None
+
+
+def _ci(values: list[float]) -> float | None:
+    finite = [v for v in values if not math.isnan(v)]
+    return metrics.ci95(finite) if finite else None
+
+
+def evaluate(
+    policy_name: str, terrain: str, friction: str, episodes: int, seed: int = 0,
+    trace: bool = False, rover: str = "rocker_bogie", model: str | Path | None = None,
+) -> tuple[dict[str, Any], Trace | None]:
+    """One policy on one course, with one rover, over seeds ``seed … seed + episodes − 1``.
+
+    ``model``: the model folder of a learned policy (see `make_policy`).
+    Returns the summary row (each metric's mean over the episodes where it
+    applies, and its 95 % CI as ``<metric>_ci95``; ``None`` where it never
+    applies; ``per_episode``: each episode's ``seed`` and metrics) and, with
+    ``trace``, the trace of the first episode.
+    """
+    env = gym.make(ROVERS[rover], terrain=terrain, friction=friction)
+    policy = make_policy(policy_name, env, model)
+    recorded = Trace(policy_name, terrain, friction, env.unwrapped.dt) if trace else None
+    results = [run_episode(env, policy, seed + k, recorded if k == 0 else None)
+               for k in range(episodes)]
+    env.close()
+    row: dict[str, Any] = {"rover": rover, "policy": policy_name, "terrain": terrain,
+                           "friction": friction, "episodes": episodes}
+    for key in METRICS:
+        values = [r[key] for r in results]
+        row[key] = _mean(values)
+        row[f"{key}_ci95"] = _ci(values)
+    row["per_episode"] = [{"seed": seed + k, **r} for k, r in enumerate(results)]
+    return row, recorded
+
+
+def format_table(rows: list[dict[str, Any]]) -> str:
+    """The rows as a Markdown table, mean ± 95 % CI ("—" where a metric does not apply)."""
+    columns = [("slip_per_meter", "slip per m", 3), ("energy_per_meter", "energy per m (J)", 1),
+               ("time_to_goal", "time to goal (s)", 1), ("mean_reward", "return", 1),
+               ("terrain_rmse_cm", "terrain RMSE (cm)", 2),
+               ("localization_rmse_cm", "localization RMSE (cm)", 2)]
+    rovers = len({row["rover"] for row in rows}) > 1
+    header = ("| rover " if rovers else "") + "| policy | terrain | friction | success | " + \
+        " | ".join(c[1] for c in columns)
+    lines = [header + " |", "|---" * (4 + rovers + len(columns)) + "|"]
+    for row in rows:
+        cells = []
+        for key, _, digits in columns:
+            mean, ci = row[key], row[f"{key}_ci95"]
+            cells.append("—" if mean is None else f"{mean:.{digits}f} ± {ci:.{digits}f}")
+        lines.append((f"| {row['rover']} " if rovers else "") +
+                     f"| {row['policy']} | {row['terrain']} | {row['friction']} | "
+                     f"{row['success_rate']:.0%} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)

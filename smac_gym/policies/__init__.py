@@ -1,0 +1,25 @@
+"""Wheel-speed policies behind one interface, SB3's ``predict`` (`smac_gym.policies.base`).
+
+- `UniformSpeedPolicy`: every wheel at the target speed, blind to the terrain;
+- `SMACPolicy`: the SMAC estimator and controller, from the observation alone;
+- `OracleSpeedPolicy`: SMAC's controller fed the true terrain and wheel positions;
+- `LearnedPolicy`: a model trained by ``agents/train.py`` (loading one needs the
+  ``rl`` extra);
+- `make_policy`: any of them by name.
+"""
+
+from smac_gym.policies.base import Policy
+from smac_gym.policies.classical import OracleSpeedPolicy, SMACPolicy, UniformSpeedPolicy
+from smac_gym.policies.learned import LearnedPolicy
+from smac_gym.policies.registry import LEARNED, POLICIES, make_policy
+
+__all__ = [
+    "LEARNED",
+    "POLICIES",
+    "LearnedPolicy",
+    "OracleSpeedPolicy",
+    "Policy",
+    "SMACPolicy",
+    "UniformSpeedPolicy",
+    "make_policy",
+]

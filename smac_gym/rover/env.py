@@ -1,0 +1,381 @@
+"""The Gymnasium environment: a six-wheel passive-suspension rover on a course."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from numpy.typing import NDArray
+
+from smac_gym.rover.assets import urdf_path
+from smac_gym.rover.geometry import SIDES, WHEEL_ORDER, RoverGeometry
+from smac_gym.rover.ground import Ground
+from smac_gym.rover.reward import RewardWeights
+from smac_gym.rover.sensors import NoiseModel, Sensors, roll_pitch
+from smac_gym.rover.sim import RoverSim, RoverState
+from smac_gym.rover.terrain import COURSE_X, PRESETS, Terrain
+
+#: Tip-over threshold on |roll| and |pitch|, rad.
+TIP_OVER_ANGLE = np.radians(45.0)
+#: The body leaves the track beyond |y| > this, m (its wheels then leave the course strip).
+OFF_TRACK_Y = 0.5
+#: ... or when it comes this close to either end of the course, m.
+OFF_TRACK_END = 0.6
+#: Start poses are drawn uniformly within ± this distance of x = 0, m.
+START_X_SPREAD = 0.05
+
+
+def suspension_observation_name(joint: str) -> str:
+    """Observation name of a suspension joint: ``left_bogie_joint`` → ``bogie_angle_left``."""
+    stem = joint.removesuffix("_joint")
+    for side in SIDES:
+        if stem.startswith(f"{side}_"):
+            return f"{stem.removeprefix(side + '_')}_angle_{side}"
+    return f"{stem}_angle"
+
+
+class RoverEnv(gym.Env):
+    """A six-wheel passive-suspension rover driving straight over a course.
+
+    ## Description
+    A rocker-bogie rover (URDF ``urdf/rocker_bogie.urdf``, 0.76 m long, wheel
+    radius 8 cm, 15.2 kg) with a differential coupling its rockers drives along
+    +x over a course (`smac_gym.rover.terrain`) in PyBullet.  Each wheel is a velocity
+    servo with a torque limit.  The task: reach the goal line past the obstacle
+    while wasting as little traction as possible.  Uniform wheel speeds make the
+    wheels fight each other on uneven ground; a terrain-aware controller (SMAC)
+    gives each wheel the speed the terrain asks for.
+
+    ## Action Space
+    ``Box(-1, 1, (6,), float32)``: wheel angular-speed commands as fractions of
+    ω_max (the URDF's wheel ``<limit velocity>``, 4 rad/s = 0.32 m/s at the rim).
+
+    | index | wheel         | unit  |
+    |-------|---------------|-------|
+    | 0     | front_left    | ω_max |
+    | 1     | middle_left   | ω_max |
+    | 2     | rear_left     | ω_max |
+    | 3     | front_right   | ω_max |
+    | 4     | middle_right  | ω_max |
+    | 5     | rear_right    | ω_max |
+
+    Finite actions outside [-1, 1] are clipped; a wrong shape or NaN raises
+    ValueError.
+
+    ## Observation Space
+    ``Box(-inf, inf, (30,), float32)``, laid out by name in ``obs_slices``:
+
+    | name                     | size | unit  | sensor                              |
+    |--------------------------|------|-------|-------------------------------------|
+    | imu_roll                 | 1    | rad   | IMU attitude                        |
+    | imu_pitch                | 1    | rad   | IMU attitude, positive nose down    |
+    | imu_angular_velocity     | 3    | rad/s | gyro, body frame                    |
+    | imu_linear_acceleration  | 3    | m/s²  | accelerometer (specific force)      |
+    | rocker_angle_left        | 1    | rad   | suspension angle sensor             |
+    | bogie_angle_left         | 1    | rad   | (relative to the parent link)       |
+    | rocker_angle_right       | 1    | rad   |                                     |
+    | bogie_angle_right        | 1    | rad   |                                     |
+    | wheel_angle              | 6    | rad   | encoder, unwrapped                  |
+    | wheel_speed              | 6    | rad/s | encoder difference over a period    |
+    | previous_command         | 6    | ω_max | the last action, as applied         |
+
+    Noise: see `smac_gym.rover.sensors` (``sensor_noise=0`` gives exact readings).
+
+    ## Rewards
+    Named terms in ``info["reward_terms"]`` whose sum is the reward; see
+    `smac_gym.rover.reward` for the table (progress, slip, energy, success, failure).
+
+    ## Starting State
+    The rover stands settled on the flat start area, its body at
+    x ~ U(−5 cm, 5 cm), y = 0, heading +x.  Sensor biases are drawn per episode.
+
+    ## Episode End
+    Terminated on success (the body crosses ``terrain.goal_x``), on tipping over
+    (|roll| or |pitch| > 45°), or on leaving the track (|y| or the ends).
+    Truncated by ``TimeLimit`` (registered: 1000 control steps).
+
+    ## Info
+    At every step, per-wheel arrays in `WHEEL_ORDER`: ``slip_velocity`` (m/s,
+    rim speed ω·r minus the speed of the wheel centre along its path, averaged
+    over the control step; ω is the wheel's turn rate relative to the ground,
+    the motor's plus that of the bogie or rocker it is mounted on),
+    ``slip_ratio``, ``wheel_speed`` (rad/s, true motor speed),
+    ``wheel_speed_command`` (rad/s), ``wheel_torque`` (N·m, mean over the step),
+    ``wheel_power`` (W, mean τ·ω), ``contact_normal_force`` (N, at the end of the
+    step), ``wheel_centres`` (6, 3) m; and ``base_position`` (3,) m,
+    ``base_orientation`` (4,) quaternion x y z w, ``energy`` (J, Σ∫|τ·ω| dt this
+    step), ``progress`` (m, Δx of the body), ``distance_travelled`` (m, the
+    body's horizontal path since reset), ``is_success``, ``tipped_over``,
+    ``off_course``, ``reward_terms``.  ``reset`` returns ``start_pose``
+    (position, orientation), ``base_position``, ``wheel_centres``, ``terrain``
+    and ``ground``.
+
+    ## Arguments
+    ``terrain`` (preset name of `PRESETS` or a `Terrain`, default "step"; or a
+    sequence of them, one drawn from ``np_random`` at every reset, for
+    training on a mix of courses),
+    ``friction`` ("high", "wood", "sand" or μ), ``target_speed`` (m/s, the
+    nominal driving speed, 0.15), ``control_hz`` (20), ``sim_hz`` (240, a
+    multiple of control_hz), ``sensor_noise`` (1.0), the reward weights of
+    `RewardWeights`, ``render_mode`` (None, "rgb_array", "human").  Reset
+    options: ``{"terrain": ..., "friction": ...}`` change the course or ground
+    for this and later episodes without reloading the rover.
+
+    ## Version History
+    * v0: first release.
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 20}
+
+    def __init__(
+        self,
+        terrain: str | Terrain | Sequence[str | Terrain] = "step",
+        friction: str | float = "high",
+        target_speed: float = 0.15,
+        control_hz: float = 20.0,
+        sim_hz: float = 240.0,
+        sensor_noise: float = 1.0,
+        progress_weight: float = 10.0,
+        slip_weight: float = 20.0,
+        energy_weight: float = 0.01,
+        success_reward: float = 10.0,
+        failure_penalty: float = 10.0,
+        render_mode: str | None = None,
+        rover: str = "rocker_bogie",
+        noise_model: NoiseModel | None = None,
+    ) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None")
+        substeps = sim_hz / control_hz
+        if control_hz <= 0 or abs(substeps - round(substeps)) > 1e-9 or round(substeps) < 1:
+            raise ValueError(f"sim_hz ({sim_hz}) must be a positive multiple of control_hz "
+                             f"({control_hz})")
+        self.render_mode = render_mode
+        self.metadata = {**self.metadata, "render_fps": control_hz}
+        self.geometry = RoverGeometry.from_urdf(urdf_path(rover))
+        self.max_wheel_speed = self.geometry.max_wheel_speed
+        if not 0 < target_speed <= self.max_wheel_speed * self.geometry.wheel_radius:
+            raise ValueError(f"target_speed must be in (0, "
+                             f"{self.max_wheel_speed * self.geometry.wheel_radius:.2f}] m/s")
+        self.target_speed = float(target_speed)
+        self.substeps = int(round(substeps))
+        self.sim_dt = 1.0 / sim_hz
+        self.dt = self.substeps * self.sim_dt
+        self.weights = RewardWeights(
+            progress_weight, slip_weight, energy_weight, success_reward, failure_penalty
+        )
+        self._terrain_spec = self._check_terrain(terrain)
+        ground = Ground.make(friction)
+        spec = self._terrain_spec
+        # a random course is drawn at reset, from the seeded np_random
+        first = spec[0] if isinstance(spec, tuple) else spec
+        first = first if isinstance(first, Terrain) else Terrain.preset(
+            "flat" if first == "random" else first)
+        self.sim = RoverSim(self.geometry, first, ground, self.sim_dt, gui=render_mode == "human")
+        self.sensors = Sensors(len(self.geometry.suspension_joints), self.dt, sensor_noise,
+                               noise_model)
+
+        sizes = {"imu_roll": 1, "imu_pitch": 1, "imu_angular_velocity": 3,
+                 "imu_linear_acceleration": 3}
+        #: Observation names of the suspension angles, in ``geometry.suspension_joints`` order.
+        self.suspension_names = [suspension_observation_name(j)
+                                 for j in self.geometry.suspension_joints]
+        sizes.update({name: 1 for name in self.suspension_names})
+        sizes.update({"wheel_angle": 6, "wheel_speed": 6, "previous_command": 6})
+        self.obs_slices: dict[str, slice] = {}
+        start = 0
+        for name, size in sizes.items():
+            self.obs_slices[name] = slice(start, start + size)
+            start += size
+        self.observation_space = spaces.Box(-np.inf, np.inf, (start,), np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, (len(WHEEL_ORDER),), np.float32)
+
+        self._state: RoverState | None = None
+        self._command = np.zeros(len(WHEEL_ORDER))
+        self._distance = 0.0
+        self.start_pose: dict[str, NDArray[np.float64]] = {}
+
+    @property
+    def terrain(self) -> Terrain:
+        """The current course."""
+        return self.sim.terrain
+
+    @property
+    def ground(self) -> Ground:
+        """The current ground contact parameters."""
+        return self.sim.ground
+
+    # ------------------------------------------------------------------ reset
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[NDArray[np.float32], dict[str, Any]]:
+        super().reset(seed=seed)
+        options = options or {}
+        if "terrain" in options:
+            self._terrain_spec = self._check_terrain(options["terrain"])
+        if "friction" in options:
+            self.sim.set_ground(Ground.make(options["friction"]))
+        self._load_course()
+        self.sim.reset(x_offset=self.np_random.uniform(-START_X_SPREAD, START_X_SPREAD))
+        self._state = self.sim.state()
+        self._command = np.zeros(len(WHEEL_ORDER))
+        self._distance = 0.0
+        readings = self.sensors.reset(self._state, self.np_random)
+        #: The body's pose at the start of the episode (a new dict every reset).
+        self.start_pose = {"position": self._state.base_position.copy(),
+                           "orientation": self._state.base_orientation.copy()}
+        info = {
+            "start_pose": {key: value.copy() for key, value in self.start_pose.items()},
+            "base_position": self._state.base_position.copy(),
+            "wheel_centres": self._state.wheel_centres.copy(),
+            "terrain": self.terrain.name,
+            "ground": self.ground.name,
+        }
+        if self.render_mode == "human":
+            self.render()
+        return self._get_obs(readings), info
+
+    def _check_terrain(
+        self, terrain: str | Terrain | Sequence[str | Terrain]
+    ) -> str | Terrain | tuple[str | Terrain, ...]:
+        if isinstance(terrain, Terrain):
+            return terrain
+        if isinstance(terrain, Sequence) and not isinstance(terrain, str):
+            if len(terrain) == 0:
+                raise ValueError("terrain: an empty sequence of courses")
+            courses = tuple(self._check_terrain(t) for t in terrain)
+            if any(isinstance(c, tuple) for c in courses):
+                raise ValueError("terrain: a sequence of courses cannot nest sequences")
+            return courses  # type: ignore[return-value]
+        if not isinstance(terrain, str) or terrain not in PRESETS:
+            raise ValueError(f"unknown terrain {terrain!r}; valid presets: {', '.join(PRESETS)} "
+                             "or a smac_gym.Terrain (or a sequence of them)")
+        return terrain
+
+    def _load_course(self) -> None:
+        """Put the requested course in the simulator if it is not there already."""
+        spec = self._terrain_spec
+        if isinstance(spec, tuple):  # a mix of courses: draw this episode's
+            spec = spec[int(self.np_random.integers(len(spec)))]
+        if spec == "random":
+            self.sim.set_terrain(Terrain.preset("random", self.np_random))
+        elif isinstance(spec, Terrain):
+            if spec is not self.terrain:
+                self.sim.set_terrain(spec)
+        elif spec != self.terrain.name:
+            self.sim.set_terrain(Terrain.preset(spec))
+
+    # ------------------------------------------------------------------- step
+    def step(
+        self, action: NDArray[np.float32]
+    ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
+        if self._state is None:
+            raise RuntimeError("call reset() before step()")
+        self._command = self._check_action(action)
+        before = self._state
+        self.sim.command_wheel_speeds(self._command * self.max_wheel_speed)
+        torque, power, energy = self.sim.run(self.substeps)
+        self._state = after = self.sim.state()
+        observation = self._get_obs(self.sensors.read(after, self.np_random))
+        info = self._get_info(before, after, torque, power, energy)
+        failure = info["tipped_over"] or info["off_course"]
+        terms = self.weights.terms(info["progress"], float(np.sum(np.abs(info["slip_velocity"])))
+                                   * self.dt, energy, info["is_success"], failure)
+        info["reward_terms"] = terms
+        terminated = info["is_success"] or failure
+        if self.render_mode == "human":
+            self.render()
+        return observation, float(sum(terms.values())), bool(terminated), False, info
+
+    def _check_action(self, action: NDArray) -> NDArray[np.float64]:
+        command = np.asarray(action, dtype=np.float64)
+        if command.shape != self.action_space.shape:
+            raise ValueError(f"action must have shape {self.action_space.shape} (one command per "
+                             f"wheel, {', '.join(WHEEL_ORDER)}), got {command.shape}")
+        # a finite sum is the cheap test; only a non-finite sum needs the elementwise one
+        if not math.isfinite(command.sum()) and not np.isfinite(command).all():
+            raise ValueError(f"action contains NaN or infinite values: {command}")
+        return np.minimum(np.maximum(command, -1.0), 1.0)
+
+    def _get_obs(self, readings: dict[str, NDArray]) -> NDArray[np.float32]:
+        readings.update(zip(self.suspension_names, readings.pop("suspension_angles"), strict=True))
+        readings["previous_command"] = self._command
+        observation = np.empty(self.observation_space.shape, dtype=np.float32)
+        for name, where in self.obs_slices.items():
+            observation[where] = readings[name]
+        return observation
+
+    def _wheel_speeds(self, before: RoverState, after: RoverState) -> tuple[NDArray, NDArray]:
+        """Mean rim speed ω·r and mean speed of each wheel centre along its path, m/s.
+
+        ω is the wheel's rotation rate relative to the ground: its joint speed plus
+        the pitch rate of the bogie or rocker it turns on (pure rolling on a
+        single contact moves the centre at exactly ω·r).
+
+        The centre's path is its displacement in the vertical plane of the
+        heading, signed by the heading (reversing counts negative).
+        """
+        forward = after.rotation[:, 0]
+        heading = np.array([forward[0], forward[1], 0.0]) / max(np.hypot(forward[0], forward[1]),
+                                                                 1e-9)
+        displacement = after.wheel_centres - before.wheel_centres
+        along = displacement @ heading
+        centre_speed = np.sign(along) * np.hypot(along, displacement[:, 2]) / self.dt
+        # rotation relative to the ground: the motor's turn plus the turn of its carrier link
+        rolled = (after.wheel_angles - before.wheel_angles
+                  + after.carrier_pitch - before.carrier_pitch)
+        rim_speed = rolled * self.geometry.wheel_radius / self.dt
+        return rim_speed, centre_speed
+
+    def _get_info(
+        self, before: RoverState, after: RoverState, torque: NDArray, power: NDArray,
+        energy: float,
+    ) -> dict[str, Any]:
+        roll, pitch = roll_pitch(after.rotation)
+        rim_speed, centre_speed = self._wheel_speeds(before, after)
+        slip = rim_speed - centre_speed
+        step_xy = after.base_position[:2] - before.base_position[:2]
+        self._distance += float(np.linalg.norm(step_xy))
+        x, y = after.base_position[:2]
+        return {
+            "slip_velocity": slip,
+            "slip_ratio": slip / np.maximum(np.maximum(np.abs(rim_speed), np.abs(centre_speed)),
+                                            1e-3),
+            "wheel_speed": after.wheel_speeds.copy(),
+            "wheel_speed_command": self._command * self.max_wheel_speed,
+            "wheel_torque": torque,
+            "wheel_power": power,
+            "contact_normal_force": after.contact_forces.copy(),
+            "wheel_centres": after.wheel_centres.copy(),
+            "base_position": after.base_position.copy(),
+            "base_orientation": after.base_orientation.copy(),
+            "energy": energy,
+            "progress": float(step_xy[0]),
+            "distance_travelled": self._distance,
+            "is_success": bool(x >= self.terrain.goal_x),
+            "tipped_over": bool(max(abs(roll), abs(pitch)) > TIP_OVER_ANGLE),
+            "off_course": bool(
+                abs(y) > OFF_TRACK_Y
+                or not COURSE_X[0] + OFF_TRACK_END < x < COURSE_X[1] - OFF_TRACK_END
+            ),
+        }
+
+    # ----------------------------------------------------------------- render
+    def render(self) -> NDArray[np.uint8] | None:
+        """``rgb_array``: a side view following the rover (TinyRenderer, headless)."""
+        if self.render_mode is None or self._state is None:
+            return None
+        target = self._state.base_position.copy()
+        if self.render_mode == "human":
+            self.sim.client.resetDebugVisualizerCamera(1.6, 0.0, -15.0, target.tolist())
+            return None
+        return self.sim.render_side_view(target)
+
+    def close(self) -> None:
+        if getattr(self, "sim", None) is not None:
+            self.sim.close()
+            self.sim = None  # type: ignore[assignment]

@@ -1,0 +1,319 @@
+"""The physics: one PyBullet client holding the terrain and the rover.
+
+`RoverSim` owns a `BulletClient` (never the global client), builds the world
+once, swaps terrains in place, restores the settled start state on reset, runs
+the wheel motors and reads the ground truth.  Bodies and joints are addressed by
+their URDF names.
+
+Collision representation (measured, ``docs/environment.md``): the course
+is one PyBullet heightfield on the 1 cm grid of `smac_gym.rover.terrain`, eight
+columns across the track (left profile for y > 0, right for y < 0).  Its two
+far corners are pinned at the ends of `HEIGHT_RANGE`, so the heightfield's
+vertical origin never moves and a new course is written into it in place
+(``replaceHeightfieldIndex``) in about a millisecond.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from smac_gym.rover.console import quiet
+from smac_gym.rover.geometry import WHEEL_ORDER, RoverGeometry, wheel_joint, wheel_link
+from smac_gym.rover.ground import Ground
+from smac_gym.rover.terrain import COURSE_X, HEIGHT_RANGE, RESOLUTION, Terrain
+
+with quiet(2):  # PyBullet prints its build time on stderr when imported
+    import pybullet
+    from pybullet_utils.bullet_client import BulletClient
+
+GRAVITY = 9.81
+#: Heightfield columns across the track and their spacing, m.
+TRACK_COLUMNS = 8
+TRACK_COLUMN_SPACING = 0.25
+#: Half-width of the simulated track, m.
+TRACK_HALF_WIDTH = 0.5 * (TRACK_COLUMNS - 1) * TRACK_COLUMN_SPACING
+#: Wheel tyre friction; PyBullet multiplies it with the ground's.
+WHEEL_FRICTION = 1.0
+#: Contact solver iterations (PyBullet's default is 50; 20 keeps the
+#: differential's coupling error below 0.03° at 1.5x the speed).
+SOLVER_ITERATIONS = 20
+#: How long the rover settles on its wheels when the world is built, s.
+SETTLE_TIME = 1.0
+
+
+@dataclass
+class RoverState:
+    """Ground truth read from the simulator at one instant (SI units, world frame)."""
+
+    base_position: NDArray[np.float64]
+    """(3,) m."""
+    base_orientation: NDArray[np.float64]
+    """(4,) quaternion x, y, z, w."""
+    rotation: NDArray[np.float64]
+    """(3, 3) body-to-world rotation matrix of the orientation."""
+    base_linear_velocity: NDArray[np.float64]
+    """(3,) m/s."""
+    base_angular_velocity: NDArray[np.float64]
+    """(3,) rad/s, world frame."""
+    suspension_angles: NDArray[np.float64]
+    """Passive joint angles, rad, in `RoverGeometry.suspension_joints` order."""
+    wheel_angles: NDArray[np.float64]
+    """(6,) rad, unwrapped, in `WHEEL_ORDER`."""
+    wheel_speeds: NDArray[np.float64]
+    """(6,) rad/s."""
+    wheel_centres: NDArray[np.float64]
+    """(6, 3) m."""
+    carrier_pitch: NDArray[np.float64]
+    """(6,) rad: pitch (positive nose down) of the link each wheel turns on (bogie,
+    rocker or body).  A wheel's rotation relative to the ground is its joint
+    angle plus this."""
+    contact_forces: NDArray[np.float64]
+    """(6,) N, summed normal force of each wheel's contacts with the ground."""
+
+
+def _pitch(q: tuple[float, float, float, float]) -> float:
+    """Pitch (rad, positive nose down) of a frame's x-axis, from its quaternion (x, y, z, w)."""
+    x, y, z, w = q
+    forward = (1 - 2 * (y * y + z * z), 2 * (x * y + z * w), 2 * (x * z - y * w))
+    return math.atan2(-forward[2], math.hypot(forward[0], forward[1]))
+
+
+class RoverSim:
+    """A rover on a heightfield course, in its own PyBullet client.
+
+    Args:
+        geometry: the rover model (its URDF is loaded).
+        terrain: the first course.
+        ground: contact parameters of the course surface.
+        sim_dt: physics time step, s.
+        gui: open PyBullet's GUI instead of a headless (DIRECT) client.
+    """
+
+    def __init__(
+        self,
+        geometry: RoverGeometry,
+        terrain: Terrain,
+        ground: Ground,
+        sim_dt: float,
+        gui: bool = False,
+    ) -> None:
+        self.geometry = geometry
+        self.sim_dt = sim_dt
+        with quiet(1):  # PyBullet's C code prints "argv[0]=" on connect
+            self.client = BulletClient(pybullet.GUI if gui else pybullet.DIRECT)
+        self.client.setGravity(0.0, 0.0, -GRAVITY)
+        self.client.setPhysicsEngineParameter(
+            fixedTimeStep=sim_dt, numSolverIterations=SOLVER_ITERATIONS
+        )
+        # bound once: BulletClient builds a new wrapper on every attribute access
+        c = self.client
+        self._step_simulation = c.stepSimulation
+        self._joint_states = c.getJointStates
+        self._base_pose = c.getBasePositionAndOrientation
+        self._base_velocity = c.getBaseVelocity
+        self._link_states = c.getLinkStates
+        self._contact_points = c.getContactPoints
+        self._rotation_matrix = c.getMatrixFromQuaternion
+        self._terrain_shape = -1
+        self.terrain_id = self._create_terrain(terrain)
+        self.set_ground(ground)
+        self._load_rover()
+        self._start_state = self._settle()
+        self.terrain = terrain
+
+    # ------------------------------------------------------------- building
+    def _heightfield(self, terrain: Terrain) -> list[float]:
+        y = (np.arange(TRACK_COLUMNS) - 0.5 * (TRACK_COLUMNS - 1)) * TRACK_COLUMN_SPACING
+        heights = np.where(y[None, :] > 0, terrain.z_left[:, None], terrain.z_right[:, None])
+        heights[0, 0], heights[0, -1] = HEIGHT_RANGE  # pin the vertical origin
+        # PyBullet reads row-major by column: sample (i = x index, j = y index) at i + j·rows.
+        return heights.T.ravel().tolist()
+
+    def _create_terrain(self, terrain: Terrain) -> int:
+        rows = len(terrain.x)
+        self._terrain_shape = self.client.createCollisionShape(
+            pybullet.GEOM_HEIGHTFIELD,
+            meshScale=[RESOLUTION, TRACK_COLUMN_SPACING, 1.0],
+            heightfieldData=self._heightfield(terrain),
+            numHeightfieldRows=rows,
+            numHeightfieldColumns=TRACK_COLUMNS,
+        )
+        centre = [0.5 * (COURSE_X[0] + COURSE_X[1]), 0.0, 0.5 * sum(HEIGHT_RANGE)]
+        body = self.client.createMultiBody(0, self._terrain_shape, basePosition=centre)
+        self.client.changeVisualShape(body, -1, rgbaColor=[0.76, 0.60, 0.42, 1.0])
+        return body
+
+    def set_terrain(self, terrain: Terrain) -> None:
+        """Write a new course into the heightfield, in place (the rover is untouched)."""
+        self.client.createCollisionShape(
+            pybullet.GEOM_HEIGHTFIELD,
+            meshScale=[RESOLUTION, TRACK_COLUMN_SPACING, 1.0],
+            heightfieldData=self._heightfield(terrain),
+            numHeightfieldRows=len(terrain.x),
+            numHeightfieldColumns=TRACK_COLUMNS,
+            replaceHeightfieldIndex=self._terrain_shape,
+        )
+        self.terrain = terrain
+
+    def set_ground(self, ground: Ground) -> None:
+        """Apply friction (and compliance, for soft ground) to the course surface."""
+        kwargs: dict[str, float] = {"lateralFriction": ground.friction}
+        if ground.stiffness is not None:
+            kwargs.update(contactStiffness=ground.stiffness, contactDamping=ground.damping or 0.0)
+        else:  # back to rigid contact
+            kwargs.update(contactStiffness=-1.0, contactDamping=-1.0)
+        self.client.changeDynamics(self.terrain_id, -1, **kwargs)
+        self.ground = ground
+
+    def _load_rover(self) -> None:
+        g = self.geometry
+        self.rover_id = rover = self.client.loadURDF(
+            str(g.urdf_path),
+            basePosition=[0.0, 0.0, self._start_height()],
+            flags=pybullet.URDF_USE_INERTIA_FROM_FILE,
+        )
+        self.joint_index = {
+            self.client.getJointInfo(rover, i)[1].decode(): i
+            for i in range(self.client.getNumJoints(rover))
+        }
+        self.link_index = {
+            self.client.getJointInfo(rover, i)[12].decode(): i
+            for i in range(self.client.getNumJoints(rover))
+        }
+        self._wheels = [self.joint_index[wheel_joint(w)] for w in WHEEL_ORDER]
+        self._wheel_links = [self.link_index[wheel_link(w)] for w in WHEEL_ORDER]
+        self._wheel_torque_limits = [g.max_wheel_torque] * len(WHEEL_ORDER)
+        self._suspension = [self.joint_index[j] for j in g.suspension_joints]
+        self._wheel_of_link = {link: k for k, link in enumerate(self._wheel_links)}
+        carriers = [g.joints[wheel_joint(w)].parent for w in WHEEL_ORDER]
+        self._carrier_links = sorted({self.link_index[c] for c in carriers if c != g.base_link})
+        self._carrier_of_wheel = [self._carrier_links.index(self.link_index[c])
+                                  if c != g.base_link else -1 for c in carriers]  # -1: body
+        self._state_links = self._wheel_links + self._carrier_links  # one look-up for both
+        for link in self._wheel_links:
+            self.client.changeDynamics(rover, link, lateralFriction=WHEEL_FRICTION)
+        for name, index in zip(g.suspension_joints, self._suspension, strict=True):
+            # Passive joints: a zero-speed motor whose force limit is the joint's friction.
+            self.client.setJointMotorControl2(
+                rover, index, pybullet.VELOCITY_CONTROL, targetVelocity=0.0,
+                force=g.joints[name].friction,
+            )
+        if g.differential is not None:
+            left, right = (self.joint_index[j] for j in g.differential)
+            # Gear ratio 1 on links of one multibody: q_left + q_right = 0.
+            gear = self.client.createConstraint(
+                rover, left, rover, right, pybullet.JOINT_GEAR, [0, 1, 0], [0, 0, 0], [0, 0, 0]
+            )
+            self.client.changeConstraint(gear, gearRatio=1.0, maxForce=1e4, erp=0.2)
+        self.command_wheel_speeds(np.zeros(len(WHEEL_ORDER)))
+
+    def _start_height(self) -> float:
+        """Body height that puts the wheels just on the flat start (z = 0), m."""
+        lowest = min(self.geometry.wheel_position(w, {})[2] for w in WHEEL_ORDER)
+        return -lowest + self.geometry.wheel_radius + 0.002
+
+    def _settle(self) -> int:
+        for _ in range(int(round(SETTLE_TIME / self.sim_dt))):
+            self.client.stepSimulation()
+        return self.client.saveState()
+
+    # ---------------------------------------------------------------- running
+    def reset(self, x_offset: float = 0.0) -> None:
+        """Restore the settled start state, moved ``x_offset`` m along the track."""
+        self.client.restoreState(self._start_state)
+        if x_offset:
+            position, orientation = self.client.getBasePositionAndOrientation(self.rover_id)
+            self.client.resetBasePositionAndOrientation(
+                self.rover_id, [position[0] + x_offset, position[1], position[2]], orientation
+            )
+        self.command_wheel_speeds(np.zeros(len(WHEEL_ORDER)))
+
+    def command_wheel_speeds(self, omega: NDArray[np.float64]) -> None:
+        """Velocity-servo targets for the six wheels, rad/s, torque-limited by the URDF."""
+        self.client.setJointMotorControlArray(
+            self.rover_id,
+            self._wheels,
+            pybullet.VELOCITY_CONTROL,
+            targetVelocities=list(omega),
+            forces=self._wheel_torque_limits,
+        )
+
+    def run(self, steps: int) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
+        """Advance ``steps`` physics steps, integrating the wheel motors' output.
+
+        Returns, per wheel, the mean motor torque (N·m) and mean mechanical power
+        τ·ω (W) over the steps, and the motor energy Σ ∫|τ·ω| dt (J, no
+        regeneration), all sampled after every physics step.
+        """
+        step_simulation, joint_states = self._step_simulation, self._joint_states
+        rover, wheels = self.rover_id, self._wheels
+        torque = [0.0] * len(wheels)
+        power = [0.0] * len(wheels)
+        work = 0.0
+        for _ in range(steps):
+            step_simulation()
+            # joint state: (angle, speed, reaction forces, applied motor torque)
+            for k, (_, speed, _, tau) in enumerate(joint_states(rover, wheels)):
+                torque[k] += tau
+                power[k] += tau * speed
+                work += abs(tau * speed)
+        return np.array(torque) / steps, np.array(power) / steps, work * self.sim_dt
+
+    def state(self) -> RoverState:
+        """Read the ground truth now."""
+        rover = self.rover_id
+        position, orientation = self._base_pose(rover)
+        linear, angular = self._base_velocity(rover)
+        suspension = self._joint_states(rover, self._suspension)
+        wheels = self._joint_states(rover, self._wheels)
+        # forward kinematics recomputed: the cached link poses lag one physics step
+        # (the wheels' centres, then their carriers' orientations)
+        links = self._link_states(rover, self._state_links, computeForwardKinematics=True)
+        centres = links[: len(self._wheel_links)]
+        pitches = [_pitch(c[5]) for c in links[len(self._wheel_links) :]] + [_pitch(orientation)]
+        forces = np.zeros(len(WHEEL_ORDER))
+        for contact in self._contact_points(rover, self.terrain_id):
+            wheel = self._wheel_of_link.get(contact[3])
+            if wheel is not None:
+                forces[wheel] += contact[9]
+        return RoverState(
+            base_position=np.array(position),
+            base_orientation=np.array(orientation),
+            rotation=np.array(self._rotation_matrix(orientation)).reshape(3, 3),
+            base_linear_velocity=np.array(linear),
+            base_angular_velocity=np.array(angular),
+            suspension_angles=np.array([s[0] for s in suspension]),
+            wheel_angles=np.array([s[0] for s in wheels]),
+            wheel_speeds=np.array([s[1] for s in wheels]),
+            wheel_centres=np.array([s[4] for s in centres]),
+            carrier_pitch=np.array([pitches[k] for k in self._carrier_of_wheel]),
+            contact_forces=forces,
+        )
+
+    def render_side_view(
+        self, target: NDArray[np.float64], width: int = 480, height: int = 320
+    ) -> NDArray[np.uint8]:
+        """An RGB image (height, width, 3) of the rover seen from its right side, headless.
+
+        The camera looks along +y from 1.6 m away, slightly from above, so +x
+        (the driving direction) runs to the right of the image.
+        """
+        c = self.client
+        eye = [target[0] + 0.2, target[1] - 1.6, target[2] + 0.25]
+        view = c.computeViewMatrix(eye, [target[0] + 0.2, target[1], target[2] - 0.1], [0, 0, 1])
+        projection = c.computeProjectionMatrixFOV(40.0, width / height, 0.05, 10.0)
+        _, _, rgba, _, _ = c.getCameraImage(
+            width, height, view, projection, renderer=pybullet.ER_TINY_RENDERER,
+            lightDirection=[0.4, 1.0, 1.0], shadow=0,
+        )
+        return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3].copy()
+
+    def close(self) -> None:
+        """Disconnect the client."""
+        if self.client is not None:
+            self.client.disconnect()
+            self.client = None  # type: ignore[assignment]

@@ -1,0 +1,289 @@
+"""Courses: ground-surface height profiles along the track, one per side.
+
+A `Terrain` is a ground profile z(x) (metres) under the left wheels and one under
+the right wheels, each extruded across its half of the track.  All courses share
+one x-range (`COURSE_X`) and one grid (`RESOLUTION`), so the simulator can swap
+terrains in place between episodes.  The rover starts with its body at x = 0 on
+flat ground at z = 0 (paper assumption 4); every course is flat on
+``[COURSE_X[0], FLAT_START_END]``.
+
+Presets (the paper's obstacles, at the research rover's scale):
+
+=============== =============================================================
+``flat``        level ground
+``step``        a sharp 8 cm step up at x = 1 m
+``hill``        a smooth cosine bump, 8 cm high and 0.6 m long
+``smooth_step`` an 8 cm rise over a 0.3 m cosine ramp
+``rocks``       irregular, asymmetric rocks: steep faces, gentle backs, and a
+                different rock under each side
+``random``      a procedural course of steps, bumps and ramps drawn from the
+                environment's ``np_random``, independently per side half the time
+=============== =============================================================
+
+The true wheel-centre path (the ground dilated by a disc of the wheel radius,
+SMAC assumption 2) is `Terrain.wheel_centre_path`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from smac_gym.rover.geometry import SIDES
+
+#: Grid spacing of every course, m.  1 cm keeps an 8 cm step within one cell.
+RESOLUTION = 0.01
+#: The x-range every course covers, m.
+COURSE_X = (-1.5, 8.5)
+#: Courses are flat (z = 0) from COURSE_X[0] up to here, m: the start area.
+FLAT_START_END = 0.6
+#: Height limits of a course, m (the heightfield's fixed vertical range).
+HEIGHT_RANGE = (-0.5, 1.0)
+#: Where the first obstacle of a preset starts, m.
+OBSTACLE_X = 1.0
+#: The goal line lies this far past the end of the last obstacle, m (the rear
+#: wheel is then clear of it).
+GOAL_MARGIN = 0.6
+
+
+
+def course_grid() -> NDArray[np.float64]:
+    """The x samples shared by every course, m."""
+    n = int(round((COURSE_X[1] - COURSE_X[0]) / RESOLUTION)) + 1
+    return COURSE_X[0] + RESOLUTION * np.arange(n)
+
+
+@dataclass(frozen=True, eq=False)
+class Terrain:
+    """A course: ground heights under the left and right wheels on `course_grid`.
+
+    Attributes:
+        name: preset name, or "custom".
+        x: sample positions along the track, m (uniform, `RESOLUTION`).
+        z_left, z_right: ground surface height under each side, m.
+        goal_x: the goal line, m: an episode succeeds when the body crosses it.
+    """
+
+    name: str
+    x: NDArray[np.float64]
+    z_left: NDArray[np.float64]
+    z_right: NDArray[np.float64]
+    goal_x: float
+
+    # ------------------------------------------------------------ constructors
+    @classmethod
+    def from_profile(
+        cls,
+        x: ArrayLike,
+        z: ArrayLike,
+        right: tuple[ArrayLike, ArrayLike] | None = None,
+        goal_x: float | None = None,
+        name: str = "custom",
+    ) -> Terrain:
+        """A course from ground-surface height samples (m) along the track.
+
+        The profile is linearly interpolated onto the course grid and held at its
+        end values beyond its first and last sample.
+
+        Args:
+            x: strictly increasing positions, m.
+            z: ground heights at ``x``, m.
+            right: optional ``(x, z)`` of a different profile under the right
+                wheels; by default both sides get ``(x, z)``.
+            goal_x: goal line, m; by default `GOAL_MARGIN` past the last sample
+                where the profile changes.
+            name: a label.
+
+        Raises:
+            ValueError: NaN or infinite samples, non-increasing x, heights outside
+                `HEIGHT_RANGE`, or a profile that is not flat at z = 0 on the
+                start area (x ≤ `FLAT_START_END`).
+        """
+        grid = course_grid()
+        z_left = _resample(grid, x, z, "left")
+        z_right = z_left if right is None else _resample(grid, right[0], right[1], "right")
+        if goal_x is None:
+            changes = np.nonzero(
+                (np.abs(np.diff(z_left)) > 1e-9) | (np.abs(np.diff(z_right)) > 1e-9)
+            )[0]
+            last = grid[changes[-1] + 1] if len(changes) else OBSTACLE_X
+            goal_x = float(last + GOAL_MARGIN)
+        if not COURSE_X[0] < goal_x < COURSE_X[1] - 1.0:
+            raise ValueError(f"goal_x={goal_x} m must lie within {COURSE_X[0]}..{COURSE_X[1] - 1}")
+        return cls(name, grid, z_left, z_right, float(goal_x))
+
+    @classmethod
+    def preset(cls, name: str, np_random: np.random.Generator | None = None) -> Terrain:
+        """One of `PRESETS`; ``random`` draws its course from ``np_random``.
+
+        Raises:
+            ValueError: an unknown name (the message lists the valid ones).
+        """
+        if name not in PRESETS:
+            raise ValueError(f"unknown terrain {name!r}; valid presets: {', '.join(PRESETS)}")
+        if name == "random":
+            if np_random is None:
+                raise ValueError("the 'random' terrain needs np_random (a numpy Generator)")
+            return _random_course(np_random)
+        x, z_left, z_right = _PROFILES[name](course_grid())
+        right = None if z_right is None else (x, z_right)
+        return cls.from_profile(x, z_left, right=right, name=name)
+
+    # ---------------------------------------------------------------- queries
+    def profile(self, side: str) -> NDArray[np.float64]:
+        """Ground heights under ``side`` ("left" or "right") on `x`, m."""
+        if side not in SIDES:
+            raise ValueError(f"side must be one of {SIDES}, got {side!r}")
+        return self.z_left if side == "left" else self.z_right
+
+    def height(self, x: ArrayLike, side: str = "left") -> NDArray[np.float64]:
+        """Ground height at ``x`` (m) under ``side``, linearly interpolated, m."""
+        return np.interp(x, self.x, self.profile(side))
+
+    def wheel_centre_path(
+        self, radius: float, side: str = "left", oversample: int = 4
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The path of a wheel centre rolling over ``side``: the ground dilated by a disc.
+
+        z_c(x) = max over |u| ≤ r of z(x + u) + sqrt(r² − u²), on a grid
+        ``oversample`` times finer than the course's (the simulated ground is the
+        linear interpolation of the samples, so the finer grid resolves the
+        tangent points on steep segments).
+
+        Args:
+            radius: wheel radius, m.
+            side: "left" or "right".
+            oversample: grid refinement factor.
+
+        Returns:
+            ``(x, z_c)`` in metres.
+        """
+        step = RESOLUTION / oversample
+        x = np.arange(self.x[0], self.x[-1] + step / 2, step)
+        z = np.interp(x, self.x, self.profile(side))
+        reach = int(np.ceil(radius / step))
+        centre = np.full_like(z, -np.inf)
+        padded = np.pad(z, reach, mode="edge")
+        for shift in range(-reach, reach + 1):
+            u = shift * step
+            if abs(u) <= radius:
+                lift = np.sqrt(radius * radius - u * u)
+                centre = np.maximum(centre, padded[reach + shift : reach + shift + len(z)] + lift)
+        return x, centre
+
+    @property
+    def max_height(self) -> float:
+        """Highest ground point of the course, m."""
+        return float(max(self.z_left.max(), self.z_right.max()))
+
+
+def _resample(grid: NDArray[np.float64], x: ArrayLike, z: ArrayLike, side: str) -> NDArray:
+    x_arr = np.asarray(x, dtype=np.float64)
+    z_arr = np.asarray(z, dtype=np.float64)
+    if x_arr.ndim != 1 or x_arr.shape != z_arr.shape or len(x_arr) < 2:
+        raise ValueError(f"{side} profile: x and z must be 1-D arrays of equal length ≥ 2")
+    if not (np.all(np.isfinite(x_arr)) and np.all(np.isfinite(z_arr))):
+        raise ValueError(f"{side} profile contains NaN or infinite values")
+    if np.any(np.diff(x_arr) <= 0):
+        raise ValueError(f"{side} profile: x must be strictly increasing")
+    if z_arr.min() <= HEIGHT_RANGE[0] or z_arr.max() >= HEIGHT_RANGE[1]:
+        raise ValueError(f"{side} profile: heights must lie within {HEIGHT_RANGE} m")
+    z_grid = np.interp(grid, x_arr, z_arr)
+    if np.any(np.abs(z_grid[grid <= FLAT_START_END]) > 1e-9):
+        raise ValueError(
+            f"{side} profile must be flat at z = 0 for x ≤ {FLAT_START_END} m "
+            "(the rover starts there, on flat ground)"
+        )
+    return z_grid
+
+
+# ------------------------------------------------------------------ presets
+def _cosine_ramp(s: NDArray[np.float64]) -> NDArray[np.float64]:
+    """0 for s ≤ 0, 1 for s ≥ 1, a half cosine in between."""
+    return 0.5 * (1.0 - np.cos(np.pi * np.clip(s, 0.0, 1.0)))
+
+
+def _flat(x: NDArray) -> tuple[NDArray, NDArray, None]:
+    return x, np.zeros_like(x), None
+
+
+def _step(x: NDArray) -> tuple[NDArray, NDArray, None]:
+    return x, np.where(x >= OBSTACLE_X, 0.08, 0.0), None
+
+
+def _hill(x: NDArray) -> tuple[NDArray, NDArray, None]:
+    half = 0.3
+    s = (x - OBSTACLE_X) / (2 * half)
+    return x, np.where((s > 0) & (s < 1), 0.04 * (1 - np.cos(2 * np.pi * s)), 0.0), None
+
+
+def _smooth_step(x: NDArray) -> tuple[NDArray, NDArray, None]:
+    return x, 0.08 * _cosine_ramp((x - OBSTACLE_X) / 0.3), None
+
+
+def _rock(x: NDArray, corners: list[tuple[float, float]]) -> NDArray:
+    """A rock as a polygon of (x, height) corners, relative to OBSTACLE_X."""
+    cx, cz = zip(*corners, strict=True)
+    return np.interp(x, OBSTACLE_X + np.array(cx), np.array(cz), left=0.0, right=0.0)
+
+
+def _rocks(x: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+    # Steep front faces, long gentle backs; the right side's rock is lower and later.
+    left = _rock(x, [(0.0, 0.0), (0.03, 0.055), (0.07, 0.075), (0.14, 0.07), (0.30, 0.035),
+                     (0.45, 0.0)])
+    left += _rock(x, [(0.75, 0.0), (0.78, 0.035), (0.85, 0.04), (1.0, 0.0)])
+    right = _rock(x, [(0.20, 0.0), (0.24, 0.045), (0.30, 0.05), (0.42, 0.02), (0.55, 0.0)])
+    right += _rock(x, [(0.62, 0.0), (0.66, 0.06), (0.72, 0.065), (0.80, 0.04), (0.95, 0.0)])
+    return x, left, right
+
+
+_PROFILES: dict[str, Callable[[NDArray], tuple[NDArray, NDArray, NDArray | None]]] = {
+    "flat": _flat,
+    "step": _step,
+    "hill": _hill,
+    "smooth_step": _smooth_step,
+    "rocks": _rocks,
+}
+#: Valid preset names for `Terrain.preset` and the environment's ``terrain`` option.
+PRESETS: tuple[str, ...] = (*_PROFILES, "random")
+
+#: The stretch a random course fills with features, m.
+RANDOM_SPAN = (OBSTACLE_X, 5.0)
+
+
+def _random_features(x: NDArray, rng: np.random.Generator) -> NDArray:
+    """Steps, bumps and ramps one after another along RANDOM_SPAN."""
+    z = np.zeros_like(x)
+    base = 0.0
+    position = RANDOM_SPAN[0]
+    while True:
+        length = rng.uniform(0.2, 0.6)
+        if position + length > RANDOM_SPAN[1]:
+            break
+        kind = rng.integers(3)
+        height = rng.uniform(0.02, 0.08)
+        s = (x - position) / length
+        if kind == 0:  # sharp step up or down, then a plateau
+            new_base = float(np.clip(base + rng.choice([-1.0, 1.0]) * height, -0.1, 0.2))
+            z += np.where(s >= 0, new_base - base, 0.0)
+            base = new_base
+        elif kind == 1:  # bump on the current level
+            z += np.where((s > 0) & (s < 1), 0.5 * height * (1 - np.cos(2 * np.pi * s)), 0.0)
+        else:  # smooth ramp up or down
+            new_base = float(np.clip(base + rng.choice([-1.0, 1.0]) * height, -0.1, 0.2))
+            z += (new_base - base) * _cosine_ramp(s)
+            base = new_base
+        position += length + rng.uniform(0.1, 0.4)
+    return z
+
+
+def _random_course(rng: np.random.Generator) -> Terrain:
+    x = course_grid()
+    left = _random_features(x, rng)
+    right = _random_features(x, rng) if rng.random() < 0.5 else left
+    return Terrain.from_profile(
+        x, left, right=(x, right), goal_x=RANDOM_SPAN[1] + GOAL_MARGIN, name="random"
+    )

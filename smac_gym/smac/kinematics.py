@@ -1,0 +1,177 @@
+"""Suspension kinematics for SMAC: from IMU pitch and suspension angles to wheel offsets.
+
+The SMAC method (paper eqs. 3–4, generalised) needs, per side, the world-aligned
+(x, z) offsets of the front and rear wheel centres from the middle wheel centre,
+
+    Δf = W_F − W_M,    Δb = W_B − W_M,
+
+and, for the controller, the rigid distances between the wheels.  Every length
+comes from the URDF through `RoverGeometry`; nothing is re-typed here.
+
+`PlanarKinematics` serves the rocker-bogie (every passive joint about the lateral
+axis ±y: planar chains) and the CRAB (whose rear bogie rolls about x).  A
+suspension it cannot describe adds its own class with the members of
+`SuspensionKinematics`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from smac_gym.rover.geometry import SIDES, RoverGeometry, wheel_link
+
+Vec2 = tuple[float, float]
+WHEEL_POSITIONS = ("front", "middle", "rear")
+
+
+@dataclass(frozen=True)
+class SideLinks:
+    """The rigid links of one side that the wheel-speed controller uses, m.
+
+    Attributes:
+        front_middle: distance from the middle to the front wheel centre.
+        pivot: the pivot that carries the front and middle wheels (the bogie
+            joint), relative to the middle wheel centre, in the frame whose first
+            axis points from the middle to the front wheel centre and whose
+            second axis is that axis turned 90° upward.
+        pivot_rear: distance from that pivot to the rear wheel centre.
+    """
+
+    front_middle: float
+    pivot: Vec2
+    pivot_rear: float
+
+
+class SuspensionKinematics(Protocol):
+    """What the SMAC estimator and controller need from a suspension."""
+
+    links: dict[str, SideLinks]
+
+    def wheel_centre(self, pitch: float, angles: Sequence[float], side: str, position: str) -> Vec2:
+        """World-aligned (x, z) of a wheel centre relative to the body origin, m."""
+        ...
+
+    def carrier_pitch(self, pitch: float, angles: Sequence[float], side: str, position: str
+                      ) -> float:
+        """Pitch (rad) of the link a wheel turns on: its motor turns relative to it."""
+        ...
+
+    def offsets(self, pitch: float, angles: Sequence[float]) -> dict[str, tuple[Vec2, Vec2]]:
+        """``{side: (Δf, Δb)}`` for body ``pitch`` (rad) and suspension ``angles`` (rad)."""
+        ...
+
+
+def rotate(x: float, z: float, angle: float) -> Vec2:
+    """Rotate the planar vector (x, z) about +y by ``angle`` (rad; positive tips +x down)."""
+    c, s = math.cos(angle), math.sin(angle)
+    return x * c + z * s, -x * s + z * c
+
+
+class PlanarKinematics:
+    """Kinematics of a suspension whose passive joints turn about ±y, or about ±x.
+
+    Chains of joints about ±y (rocker, bogie) are planar: each wheel centre is the
+    sum of the joint origins rotated by the accumulated angle β + Σ q, in plain
+    Python.  A wheel below a joint about ±x (the CRAB's rolling rear bogie) takes
+    `RoverGeometry.wheel_position`'s 3-D forward kinematics, which gives the
+    ±(w/2)·sin θ height change of each side, before the pitch rotation.
+
+    Args:
+        geometry: the rover geometry (its URDF).
+
+    Raises:
+        ValueError: a passive joint turns about another axis, or a joint origin
+            carries a rotation.
+    """
+
+    def __init__(self, geometry: RoverGeometry) -> None:
+        self.geometry = geometry
+        index = {name: k for k, name in enumerate(geometry.suspension_joints)}
+        self._rolling: set[tuple[str, str]] = set()  # wheels below a joint about ±x
+        # chain[side][position]: list of (origin x, origin z, joint index or -1, axis sign)
+        self._chains: dict[str, dict[str, list[tuple[float, float, int, float]]]] = {}
+        for side in SIDES:
+            self._chains[side] = {}
+            for position in WHEEL_POSITIONS:
+                links = []
+                for joint in geometry.chain(wheel_link(f"{position}_{side}")):
+                    if np.any(np.abs(joint.origin_rpy) > 1e-9):
+                        raise ValueError(f"joint {joint.name!r} has a rotated origin")
+                    moving = joint.type == "revolute"
+                    if moving and abs(abs(joint.axis[1]) - 1.0) > 1e-9:
+                        if abs(abs(joint.axis[0]) - 1.0) > 1e-9:
+                            raise ValueError(f"joint {joint.name!r} turns about neither ±y nor ±x")
+                        self._rolling.add((side, position))
+                    links.append((float(joint.origin_xyz[0]), float(joint.origin_xyz[2]),
+                                  index[joint.name] if moving else -1,
+                                  float(np.sign(joint.axis[1]))))
+                self._chains[side][position] = links
+        self.links = {side: self._side_links(side) for side in SIDES}
+
+    def wheel_centre(self, pitch: float, angles: Sequence[float], side: str, position: str) -> Vec2:
+        """World-aligned (x, z) of a wheel centre relative to the body origin, m."""
+        if (side, position) in self._rolling:  # 3-D chain: the roll moves the wheel up or down
+            names = self.geometry.suspension_joints
+            centre = self.geometry.wheel_position(f"{position}_{side}", dict(zip(names, angles,
+                                                                                  strict=True)))
+            return rotate(float(centre[0]), float(centre[2]), pitch)
+        x = z = 0.0
+        angle = pitch
+        for ox, oz, joint, sign in self._chains[side][position]:
+            dx, dz = rotate(ox, oz, angle)
+            x += dx
+            z += dz
+            if joint >= 0:
+                angle += sign * angles[joint]
+        return x, z
+
+    def carrier_pitch(self, pitch: float, angles: Sequence[float], side: str, position: str
+                      ) -> float:
+        """Pitch (rad, positive nose down) of the link a wheel turns on: β + Σ q over the
+        joints about ±y (a roll about x leaves the pitch unchanged, to first order)."""
+        angle = pitch
+        for _, _, joint, sign in self._chains[side][position]:
+            if joint >= 0:
+                angle += sign * angles[joint]
+        return angle
+
+    def offsets(self, pitch: float, angles: Sequence[float]) -> dict[str, tuple[Vec2, Vec2]]:
+        """``{side: (Δf, Δb)}``: front and rear wheel centres minus the middle one, m.
+
+        Args:
+            pitch: body pitch, rad (positive nose down).
+            angles: suspension angles, rad, in ``geometry.suspension_joints`` order.
+        """
+        result = {}
+        for side in SIDES:
+            fx, fz = self.wheel_centre(pitch, angles, side, "front")
+            mx, mz = self.wheel_centre(pitch, angles, side, "middle")
+            bx, bz = self.wheel_centre(pitch, angles, side, "rear")
+            result[side] = ((fx - mx, fz - mz), (bx - mx, bz - mz))
+        return result
+
+    def _side_links(self, side: str) -> SideLinks:
+        zero = [0.0] * len(self.geometry.suspension_joints)
+        front = np.array(self.wheel_centre(0.0, zero, side, "front"))
+        middle = np.array(self.wheel_centre(0.0, zero, side, "middle"))
+        rear = np.array(self.wheel_centre(0.0, zero, side, "rear"))
+        # the pivot: origin of the deepest joint shared by the front and middle wheel chains
+        front_chain = self.geometry.chain(wheel_link(f"front_{side}"))
+        middle_chain = self.geometry.chain(wheel_link(f"middle_{side}"))
+        shared = [a for a, b in zip(front_chain, middle_chain, strict=False) if a.name == b.name]
+        pivot = np.zeros(2)
+        for joint in shared:
+            pivot += (joint.origin_xyz[0], joint.origin_xyz[2])
+        axis = (front - middle) / np.linalg.norm(front - middle)
+        normal = np.array([-axis[1], axis[0]])
+        relative = pivot - middle
+        return SideLinks(
+            front_middle=float(np.linalg.norm(front - middle)),
+            pivot=(float(relative @ axis), float(relative @ normal)),
+            pivot_rear=float(np.linalg.norm(pivot - rear)),
+        )

@@ -1,0 +1,52 @@
+import numpy as np
+import pytest
+
+from smac_gym.evaluation import evaluate, format_table, metrics
+
+
+def _infos(slips, energies, distance):
+    n = len(slips)
+    return [{"slip_velocity": np.full(6, s), "energy": e,
+             "distance_travelled": distance * (k + 1) / n}
+            for k, (s, e) in enumerate(zip(slips, energies, strict=True))]
+
+
+def test_slip_and_energy_per_meter():
+    infos = _infos([0.01, -0.02], [1.0, 3.0], distance=2.0)
+    # Σ |slip| · dt over six wheels: (0.01 + 0.02) · 6 · 0.5 s = 0.09 m over 2 m
+    assert metrics.slip_per_meter(infos, dt=0.5) == pytest.approx(0.045)
+    assert metrics.energy_per_meter(infos) == pytest.approx(2.0)
+
+
+def test_profile_rmse_compares_from_the_start_point():
+    x = np.linspace(0, 1, 11)
+    true = (np.linspace(-1, 2, 301), np.zeros(301))
+    estimated = (x, np.where(x < 0.5, 1.0, 0.01))  # wrong before 0.5, 1 cm off after
+    assert metrics.profile_rmse([estimated], [true], [0.5]) == pytest.approx(0.01)
+    assert metrics.rmse([0.03, -0.04]) == pytest.approx(np.sqrt(0.00125))
+
+
+def test_ci95_uses_student_t():
+    assert metrics.ci95([1.0]) == 0.0
+    values = [1.0, 2.0, 3.0]
+    assert metrics.ci95(values) == pytest.approx(4.303 * 1.0 / np.sqrt(3))
+
+
+def test_time_to_goal_and_peaks():
+    infos = [{"is_success": False, "wheel_torque": np.array([1.0, -3.0, 0, 0, 0, 0]),
+              "contact_normal_force": np.array([20.0, 30, 0, 0, 0, 0])},
+             {"is_success": True, "wheel_torque": np.zeros(6),
+              "contact_normal_force": np.array([50.0, 0, 0, 0, 0, 0])}]
+    assert metrics.time_to_goal(infos, dt=0.05) == pytest.approx(0.1)
+    assert np.isnan(metrics.time_to_goal(infos[:1], dt=0.05))
+    assert metrics.peak_wheel_torque(infos) == 3.0
+    assert metrics.peak_normal_force(infos) == 50.0
+
+
+def test_evaluate_row_and_table():
+    row, trace = evaluate("uniform", "flat", "high", episodes=1, seed=0, trace=True)
+    assert row["success_rate"] == 1.0 and row["slip_per_meter"] < 0.02
+    assert row["terrain_rmse_cm"] is None and row["time_to_goal"] > 5
+    assert len(trace.commands) == len(trace.true_centres) > 100
+    table = format_table([row])
+    assert "| uniform | flat | high | 100% |" in table and "—" in table

@@ -1,0 +1,178 @@
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+from smac_gym import MAX_EPISODE_STEPS, Terrain
+from smac_gym.rover.geometry import WHEEL_ORDER
+from tests.helpers import ENV_IDS, rollout
+
+
+def test_registered():
+    assert {"smac_gym/RockerBogie-v0", "smac_gym/Crab-v0"} <= set(ENV_IDS)
+    assert gym.spec("smac_gym/RockerBogie-v0").max_episode_steps == MAX_EPISODE_STEPS
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_gymnasium_check_env(env_id, make_env):
+    check_env(make_env(env_id).unwrapped, skip_render_check=True)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_sb3_check_env(env_id, make_env):
+    sb3_check_env(make_env(env_id), warn=True)
+
+
+def _random_rollout(env, seed, steps=60):
+    env.action_space.seed(seed)
+    obs, _ = env.reset(seed=seed)
+    trace = [obs]
+    for _ in range(steps):
+        obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        trace += [obs, np.array([reward]), info["wheel_centres"].ravel()]
+        if terminated or truncated:
+            break
+    return np.concatenate([np.ravel(t) for t in trace])
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_same_seed_same_rollout(make_env, env_id):
+    a = _random_rollout(make_env(env_id, terrain="random"), seed=7)
+    b = _random_rollout(make_env(env_id, terrain="random"), seed=7)
+    np.testing.assert_array_equal(a, b)
+
+
+def test_different_seeds_differ_on_random_terrain(make_env):
+    env = make_env(terrain="random")
+    env.reset(seed=1)
+    first = env.unwrapped.terrain.z_left.copy()
+    env.reset(seed=2)
+    assert not np.array_equal(first, env.unwrapped.terrain.z_left)
+
+
+def test_layout_is_published_by_name(make_env):
+    rover = make_env().unwrapped
+    slices = rover.obs_slices
+    covered = sorted(i for s in slices.values() for i in range(s.start, s.stop))
+    assert covered == list(range(rover.observation_space.shape[0]))
+    for name in ("imu_pitch", "rocker_angle_left", "bogie_angle_left", "rocker_angle_right",
+                 "bogie_angle_right", "wheel_angle", "wheel_speed", "previous_command"):
+        assert name in slices
+    assert rover.dt == pytest.approx(0.05)
+
+
+def test_exact_sensors_read_the_truth(make_env, uniform):
+    env = make_env(terrain="rocks", sensor_noise=0.0)
+    rover = env.unwrapped
+    steps = rollout(env, uniform(env), seed=0, max_steps=120)
+    obs = steps[-1][0]
+    truth = rover.sim.state()
+    angles = np.concatenate([obs[rover.obs_slices[n]] for n in
+                             ("rocker_angle_left", "bogie_angle_left",
+                              "rocker_angle_right", "bogie_angle_right")])
+    np.testing.assert_allclose(angles, truth.suspension_angles, atol=1e-6)
+    np.testing.assert_allclose(obs[rover.obs_slices["wheel_angle"]], truth.wheel_angles, rtol=1e-6)
+    # the differential keeps the rockers equal and opposite
+    assert abs(truth.suspension_angles[0] + truth.suspension_angles[2]) < np.radians(0.1)
+
+
+def test_noise_is_seeded_and_quantized(make_env):
+    env = make_env(terrain="flat")
+    a, _ = env.reset(seed=5)
+    b, _ = env.reset(seed=5)
+    c, _ = env.reset(seed=6)
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, c)
+    resolution = 2 * np.pi / 4096
+    angle = a[env.unwrapped.obs_slices["bogie_angle_left"]][0]
+    assert abs(angle / resolution - round(angle / resolution)) < 1e-3
+
+
+def test_reward_is_the_sum_of_its_terms(make_env, uniform):
+    env = make_env(terrain="step")
+    steps = rollout(env, uniform(env), seed=0)
+    for _, reward, _, _, info in steps:
+        assert reward == pytest.approx(sum(info["reward_terms"].values()), abs=1e-12)
+    assert steps[-1][2] and info["is_success"] and info["reward_terms"]["success"] > 0
+
+
+def test_standing_still_scores_below_driving(make_env, uniform):
+    env = make_env(terrain="flat")
+    still = rollout(env, type("Still", (), {"predict": lambda self, o, **_: (np.zeros(6), None)})(),
+                    seed=0, max_steps=100)
+    driving = rollout(env, uniform(env), seed=0, max_steps=100)
+    assert sum(s[1] for s in still) < sum(s[1] for s in driving) - 1.0
+
+
+def test_info_ground_truth(make_env, uniform):
+    env = make_env(terrain="step")
+    obs, info = env.reset(seed=0)
+    assert set(info["start_pose"]) == {"position", "orientation"}
+    steps = rollout(env, uniform(env), seed=0, max_steps=40)
+    info = steps[-1][-1]
+    for key in ("slip_velocity", "slip_ratio", "wheel_torque", "wheel_power",
+                "contact_normal_force", "wheel_speed", "wheel_speed_command"):
+        assert info[key].shape == (len(WHEEL_ORDER),), key
+    assert info["wheel_centres"].shape == (6, 3)
+    # the six wheels carry the rover's weight (15.2 kg) on flat ground
+    assert info["contact_normal_force"].sum() == pytest.approx(15.2 * 9.81, rel=0.1)
+    assert info["energy"] > 0 and info["distance_travelled"] > 0.2
+    assert np.all(np.abs(info["wheel_torque"]) <= env.unwrapped.geometry.max_wheel_torque + 1e-6)
+
+
+def test_terrain_changes_without_reloading_the_rover(make_env):
+    env = make_env(terrain="step")
+    env.reset(seed=0)
+    rover_id = env.unwrapped.sim.rover_id
+    _, info = env.reset(seed=0, options={"terrain": "hill"})
+    assert info["terrain"] == "hill" and env.unwrapped.terrain.name == "hill"
+    assert env.unwrapped.sim.rover_id == rover_id
+    custom = Terrain.from_profile([0.0, 1.0, 1.2, 3.0], [0.0, 0.0, 0.05, 0.05])
+    _, info = env.reset(options={"terrain": custom, "friction": "wood"})
+    assert info["terrain"] == "custom" and info["ground"] == "wood"
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [({"terrain": "moon"}, "step"), ({"friction": "ice"}, "sand"), ({"friction": -1.0}, "friction"),
+     ({"sim_hz": 250.0}, "multiple"), ({"render_mode": "video"}, "render_mode"),
+     ({"sensor_noise": float("nan")}, "sensor_noise")],
+)
+def test_bad_options_are_refused(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        gym.make("smac_gym/RockerBogie-v0", **kwargs)
+
+
+def test_bad_actions_are_refused(make_env):
+    env = make_env()
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="shape"):
+        env.step(np.zeros(5, dtype=np.float32))
+    with pytest.raises(ValueError, match="NaN"):
+        env.step(np.array([0, 0, np.nan, 0, 0, 0], dtype=np.float32))
+    with pytest.raises(ValueError, match="unknown terrain"):
+        env.reset(options={"terrain": "lava"})
+
+
+def test_rgb_array_render_is_headless(make_env):
+    env = make_env(render_mode="rgb_array")
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
+    assert frame.std() > 5  # not a blank image
+
+
+def test_terrain_mix_is_drawn_from_the_seeded_rng():
+    def names(seed):
+        env = gym.make("smac_gym/RockerBogie-v0", terrain=["step", "hill", "random"])
+        drawn = [env.reset(seed=seed)[1]["terrain"]] + [env.reset()[1]["terrain"]
+                                                         for _ in range(11)]
+        env.close()
+        return drawn
+
+    first = names(5)
+    assert first == names(5)
+    assert set(first) == {"step", "hill", "random"}
+    with pytest.raises(ValueError, match="valid presets"):
+        gym.make("smac_gym/RockerBogie-v0", terrain=["step", "cliff"])

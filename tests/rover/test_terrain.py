@@ -1,0 +1,71 @@
+import numpy as np
+import pytest
+
+from smac_gym.rover.terrain import COURSE_X, PRESETS, RESOLUTION, Terrain
+
+
+def test_presets_share_the_grid_and_start_flat():
+    for name in PRESETS:
+        terrain = Terrain.preset(name, np.random.default_rng(0))
+        assert terrain.x[0] == pytest.approx(COURSE_X[0])
+        assert np.allclose(np.diff(terrain.x), RESOLUTION)
+        assert np.all(terrain.height(np.linspace(-1.0, 0.6, 50), "left") == 0.0)
+        assert terrain.x[0] < 0 < terrain.goal_x < terrain.x[-1]
+
+
+def test_obstacle_heights():
+    assert Terrain.preset("step").height(2.0) == pytest.approx(0.08)
+    assert Terrain.preset("step").height(0.99) == pytest.approx(0.0)
+    assert Terrain.preset("hill").max_height == pytest.approx(0.08, abs=1e-3)
+    assert Terrain.preset("smooth_step").height(3.0) == pytest.approx(0.08)
+    rocks = Terrain.preset("rocks")
+    assert not np.allclose(rocks.z_left, rocks.z_right)  # a different rock per side
+
+
+def test_unknown_preset_lists_the_valid_ones():
+    with pytest.raises(ValueError, match="smooth_step"):
+        Terrain.preset("moon")
+
+
+def test_random_course_is_seeded():
+    a = Terrain.preset("random", np.random.default_rng(3))
+    b = Terrain.preset("random", np.random.default_rng(3))
+    c = Terrain.preset("random", np.random.default_rng(4))
+    np.testing.assert_array_equal(a.z_left, b.z_left)
+    assert not np.array_equal(a.z_left, c.z_left)
+    assert np.ptp(a.z_left) > 0.02
+
+
+def test_from_profile_interpolates_and_extends():
+    terrain = Terrain.from_profile([0.0, 1.0, 1.5, 2.0], [0.0, 0.0, 0.1, 0.1])
+    assert terrain.height(1.25) == pytest.approx(0.05)
+    assert terrain.height(5.0) == pytest.approx(0.1)  # held at the last value
+    assert terrain.goal_x == pytest.approx(1.5 + 0.6)
+    right = Terrain.from_profile([0.0, 3.0], [0.0, 0.0], right=([0.0, 1.0, 1.1], [0.0, 0.0, 0.05]))
+    assert right.height(2.0, "left") == 0.0 and right.height(2.0, "right") == pytest.approx(0.05)
+
+
+@pytest.mark.parametrize(
+    "x, z, message",
+    [([0.0, np.nan, 2.0], [0.0, 0.0, 0.0], "NaN"),
+     ([0.0, 2.0, 1.0], [0.0, 0.0, 0.0], "increasing"),
+     ([0.0, 1.0], [0.0], "equal length"),
+     ([0.0, 0.3, 2.0], [0.0, 0.1, 0.1], "flat"),
+     ([0.0, 1.0, 2.0], [0.0, 0.0, 5.0], "heights")],
+)
+def test_bad_profiles_are_refused(x, z, message):
+    with pytest.raises(ValueError, match=message):
+        Terrain.from_profile(x, z)
+
+
+def test_wheel_centre_path_is_the_dilated_ground():
+    r = 0.08
+    x, zc = Terrain.preset("step").wheel_centre_path(r)
+    at = lambda q: float(np.interp(q, x, zc))  # noqa: E731
+    assert at(0.5) == pytest.approx(r)  # flat, far from the step
+    assert at(1.5) == pytest.approx(0.08 + r)  # on top
+    # centre 4 cm before the step edge (x = 1.0): the upper corner lifts it
+    assert at(0.96) == pytest.approx(0.08 + np.sqrt(r**2 - 0.04**2), abs=2e-3)
+    assert np.all(np.diff(zc) >= -1e-12)  # never dips on a step up
+    _, hill = Terrain.preset("hill").wheel_centre_path(r)
+    assert hill.max() == pytest.approx(0.08 + r, abs=1e-3)

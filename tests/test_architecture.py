@@ -126,3 +126,28 @@ def test_the_core_runs_without_torch_sb3_and_yaml():
     assert result.returncode == 0, result.stderr
     assert 'pip install torch==2.13.0 && pip install -e ".[rl]"' in result.stdout
     assert "modules" in result.stdout
+
+
+def test_the_public_imports_of_the_readme_keep_working():
+    import gymnasium as gym
+
+    import smac_gym
+    from smac_gym import GROUND_PRESETS, PRESETS, WHEEL_ORDER, Ground, RoverGeometry, Terrain
+    from smac_gym.evaluation import evaluate, run_episode
+    from smac_gym.policies import (
+        LearnedPolicy,
+        OracleSpeedPolicy,
+        Policy,
+        SMACPolicy,
+        UniformSpeedPolicy,
+        make_policy,
+    )
+    from smac_gym.wrappers import ResidualSpeedAction, SMACInfo
+
+    assert {"smac_gym/RockerBogie-v0", "smac_gym/Crab-v0"} <= set(gym.registry)
+    assert "step" in PRESETS and "sand" in GROUND_PRESETS and len(WHEEL_ORDER) == 6
+    assert all(callable(x) for x in (Ground, RoverGeometry, Terrain, evaluate, run_episode,
+                                     LearnedPolicy, OracleSpeedPolicy, SMACPolicy,
+                                     UniformSpeedPolicy, make_policy, ResidualSpeedAction,
+                                     SMACInfo))
+    assert issubclass(SMACPolicy, Policy) and smac_gym.__version__

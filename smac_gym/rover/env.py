@@ -12,6 +12,7 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 from smac_gym.rover.assets import urdf_path
+from smac_gym.rover.checks import real
 from smac_gym.rover.geometry import SIDES, WHEEL_ORDER, RoverGeometry
 from smac_gym.rover.ground import Ground
 from smac_gym.rover.reward import RewardWeights
@@ -27,6 +28,11 @@ OFF_TRACK_Y = 0.5
 OFF_TRACK_END = 0.6
 #: Start poses are drawn uniformly within ± this distance of x = 0, m.
 START_X_SPREAD = 0.05
+#: The keys ``reset(options=...)`` takes.
+RESET_OPTIONS = ("terrain", "friction")
+#: Upper limits of the rates, Hz (a settle of 1 s at 10 kHz is already 10 000 physics steps).
+MAX_CONTROL_HZ = 1000.0
+MAX_SIM_HZ = 10_000.0
 
 
 def suspension_observation_name(joint: str) -> str:
@@ -150,18 +156,18 @@ class RoverEnv(gym.Env):
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None")
+        control_hz = real("control_hz", control_hz, 0.0, MAX_CONTROL_HZ)
+        sim_hz = real("sim_hz", sim_hz, 0.0, MAX_SIM_HZ)
         substeps = sim_hz / control_hz
-        if control_hz <= 0 or abs(substeps - round(substeps)) > 1e-9 or round(substeps) < 1:
+        if abs(substeps - round(substeps)) > 1e-9 or round(substeps) < 1:
             raise ValueError(f"sim_hz ({sim_hz}) must be a positive multiple of control_hz "
                              f"({control_hz})")
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": control_hz}
         self.geometry = RoverGeometry.from_urdf(urdf_path(rover))
         self.max_wheel_speed = self.geometry.max_wheel_speed
-        if not 0 < target_speed <= self.max_wheel_speed * self.geometry.wheel_radius:
-            raise ValueError(f"target_speed must be in (0, "
-                             f"{self.max_wheel_speed * self.geometry.wheel_radius:.2f}] m/s")
-        self.target_speed = float(target_speed)
+        self.target_speed = real("target_speed (m/s)", target_speed, 0.0,
+                                 self.max_wheel_speed * self.geometry.wheel_radius)
         self.substeps = int(round(substeps))
         self.sim_dt = 1.0 / sim_hz
         self.dt = self.substeps * self.sim_dt
@@ -213,12 +219,23 @@ class RoverEnv(gym.Env):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[NDArray[np.float32], dict[str, Any]]:
-        super().reset(seed=seed)
+        """Start an episode; ``options`` may change the course and ground (`RESET_OPTIONS`).
+
+        Every option is checked before anything changes: a bad one raises and
+        leaves the env as it was.
+        """
+        self._check_open()
         options = options or {}
-        if "terrain" in options:
-            self._terrain_spec = self._check_terrain(options["terrain"])
-        if "friction" in options:
-            self.sim.set_ground(Ground.make(options["friction"]))
+        unknown = sorted(set(options) - set(RESET_OPTIONS))
+        if unknown:
+            raise ValueError(f"unknown reset options {unknown}; valid: {', '.join(RESET_OPTIONS)}")
+        spec = self._check_terrain(options["terrain"]) if "terrain" in options else None
+        ground = Ground.make(options["friction"]) if "friction" in options else None
+        super().reset(seed=seed)
+        if spec is not None:
+            self._terrain_spec = spec
+        if ground is not None:
+            self.sim.set_ground(ground)
         self._load_course()
         self.sim.reset(x_offset=self.np_random.uniform(-START_X_SPREAD, START_X_SPREAD))
         self._state = self.sim.state()
@@ -274,6 +291,7 @@ class RoverEnv(gym.Env):
         self, action: NDArray[np.float32]
     ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         if self._state is None:
+            self._check_open()
             raise RuntimeError("call reset() before step()")
         self._command = self._check_action(action)
         before = self._state
@@ -292,7 +310,10 @@ class RoverEnv(gym.Env):
         return observation, float(sum(terms.values())), bool(terminated), False, info
 
     def _check_action(self, action: NDArray) -> NDArray[np.float64]:
-        command = np.asarray(action, dtype=np.float64)
+        command = np.asarray(action)
+        if command.dtype.kind not in "fiu":
+            raise TypeError(f"action must hold real numbers, got dtype {command.dtype}")
+        command = command.astype(np.float64, copy=False)
         if command.shape != self.action_space.shape:
             raise ValueError(f"action must have shape {self.action_space.shape} (one command per "
                              f"wheel, {', '.join(WHEEL_ORDER)}), got {command.shape}")
@@ -379,3 +400,16 @@ class RoverEnv(gym.Env):
         if getattr(self, "sim", None) is not None:
             self.sim.close()
             self.sim = None  # type: ignore[assignment]
+        self._state = None
+
+    def _check_open(self) -> None:
+        if getattr(self, "sim", None) is None:
+            raise RuntimeError("this env is closed; make a new one (gym.make)")
+
+    def __deepcopy__(self, memo: dict[int, Any]) -> RoverEnv:
+        raise TypeError("a RoverEnv cannot be copied: it holds a PyBullet world, which a copy "
+                        "would share; make a new env with gym.make(...) instead")
+
+    def __reduce_ex__(self, protocol: Any) -> Any:
+        raise TypeError("a RoverEnv cannot be pickled: it holds a PyBullet world; pickle the "
+                        "arguments of gym.make(...) and make a new env from them instead")

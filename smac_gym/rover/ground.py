@@ -21,6 +21,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from smac_gym.rover.checks import real
+
 
 @dataclass(frozen=True)
 class Ground:
@@ -43,8 +45,8 @@ class Ground:
         """A preset name of `GROUND_PRESETS`, a friction coefficient, or a `Ground`.
 
         Raises:
-            ValueError: unknown name (listing the valid ones) or a μ that is not
-                a positive finite number.
+            ValueError: unknown name (listing the valid ones) or a μ outside (0, 10).
+            TypeError: neither a name nor a real number (``True`` is not a μ).
         """
         if isinstance(spec, Ground):
             return spec
@@ -54,10 +56,8 @@ class Ground:
                     f"unknown friction {spec!r}; valid: {', '.join(GROUND_PRESETS)} or a float μ"
                 )
             return GROUND_PRESETS[spec]
-        mu = float(spec)
-        if not 0.0 < mu < 10.0:
-            raise ValueError(f"friction coefficient must be in (0, 10), got {spec!r}")
-        return cls("custom", mu)
+        return cls("custom", real("friction (a preset name or μ)", spec, 0.0, 10.0,
+                                  high_open=True))
 
 
 GROUND_PRESETS: dict[str, Ground] = {

@@ -19,6 +19,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields
 
+from smac_gym.rover.checks import real
+
 
 @dataclass(frozen=True)
 class RewardWeights:
@@ -31,10 +33,8 @@ class RewardWeights:
     failure_penalty: float = 10.0
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if not isinstance(value, int | float) or value != value:
-                raise ValueError(f"{f.name} must be a number, got {value!r}")
+        for f in fields(self):  # finite numbers (numpy's too), stored as floats
+            object.__setattr__(self, f.name, real(f.name, getattr(self, f.name)))
 
     def terms(
         self, progress: float, slip: float, energy: float, success: bool, failure: bool

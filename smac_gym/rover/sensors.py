@@ -27,11 +27,12 @@ the encoder count difference over the control period.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 from numpy.typing import NDArray
 
+from smac_gym.rover.checks import real
 from smac_gym.rover.sim import GRAVITY, RoverState
 
 
@@ -49,6 +50,12 @@ class NoiseModel:
     joint_angle_bias_std: float = np.radians(0.1)
     joint_angle_resolution: float = 2 * np.pi / 4096
     encoder_resolution: float = 2 * np.pi / 4096
+
+    def __post_init__(self) -> None:
+        for f in fields(self):  # σ's ≥ 0, resolutions > 0: a NaN or a zero would give NaN readings
+            resolution = f.name.endswith("resolution")
+            object.__setattr__(self, f.name, real(f"NoiseModel.{f.name}", getattr(self, f.name),
+                                                  0.0, low_open=resolution))
 
 
 def roll_pitch(rotation: NDArray[np.float64]) -> tuple[float, float]:
@@ -78,8 +85,7 @@ class Sensors:
     def __init__(
         self, n_joints: int, dt: float, scale: float = 1.0, noise: NoiseModel | None = None
     ) -> None:
-        if not np.isfinite(scale) or scale < 0:
-            raise ValueError(f"sensor_noise must be a finite number ≥ 0, got {scale!r}")
+        scale = real("sensor_noise", scale, 0.0, low_open=False)
         self.n_joints = n_joints
         self.dt = dt
         self.scale = float(scale)

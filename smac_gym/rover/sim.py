@@ -105,10 +105,6 @@ class RoverSim:
         self.sim_dt = sim_dt
         with quiet(1):  # PyBullet's C code prints "argv[0]=" on connect
             self.client = BulletClient(pybullet.GUI if gui else pybullet.DIRECT)
-        self.client.setGravity(0.0, 0.0, -GRAVITY)
-        self.client.setPhysicsEngineParameter(
-            fixedTimeStep=sim_dt, numSolverIterations=SOLVER_ITERATIONS
-        )
         # bound once: BulletClient builds a new wrapper on every attribute access
         c = self.client
         self._step_simulation = c.stepSimulation
@@ -119,8 +115,20 @@ class RoverSim:
         self._contact_points = c.getContactPoints
         self._rotation_matrix = c.getMatrixFromQuaternion
         self._terrain_shape = -1
+        self._build(terrain, ground)
+
+    def _build(self, terrain: Terrain, ground: Ground) -> None:
+        """The world from scratch: physics settings, the course on its ground, the rover settled."""
+        self.client.setGravity(0.0, 0.0, -GRAVITY)
+        self.client.setPhysicsEngineParameter(
+            fixedTimeStep=self.sim_dt, numSolverIterations=SOLVER_ITERATIONS
+        )
         self.terrain_id = self._create_terrain(terrain)
-        self.set_ground(ground)
+        kwargs: dict[str, float] = {"lateralFriction": ground.friction}
+        if ground.stiffness is not None:
+            kwargs.update(contactStiffness=ground.stiffness, contactDamping=ground.damping or 0.0)
+        self.client.changeDynamics(self.terrain_id, -1, **kwargs)
+        self.ground = ground
         self._load_rover()
         self._start_state = self._settle()
         self.terrain = terrain
@@ -160,14 +168,18 @@ class RoverSim:
         self.terrain = terrain
 
     def set_ground(self, ground: Ground) -> None:
-        """Apply friction (and compliance, for soft ground) to the course surface."""
-        kwargs: dict[str, float] = {"lateralFriction": ground.friction}
-        if ground.stiffness is not None:
-            kwargs.update(contactStiffness=ground.stiffness, contactDamping=ground.damping or 0.0)
-        else:  # back to rigid contact
-            kwargs.update(contactStiffness=-1.0, contactDamping=-1.0)
-        self.client.changeDynamics(self.terrain_id, -1, **kwargs)
-        self.ground = ground
+        """Put the course on a new ground, completely: the world is rebuilt and the rover settled.
+
+        Two reasons not to change the contact in place: PyBullet cannot take a
+        compliant contact back to rigid (``changeDynamics`` ignores a negative
+        stiffness), and the start state settles on the ground, a few millimetres
+        deeper on soft ground.  A world rebuilt on ``ground`` is the world a new
+        env on it builds.  Nothing happens when the ground does not change.
+        """
+        if ground == self.ground:
+            return
+        self.client.resetSimulation()
+        self._build(self.terrain, ground)
 
     def _load_rover(self) -> None:
         g = self.geometry

@@ -17,6 +17,12 @@ figures: profiled vs true wheel paths (paper Fig. 5), wheel centres against
 time (Fig. 6), commanded vs ideal wheel speeds (Fig. 7), belief snapshots
 (Fig. 3) and slip/energy bars.  Metrics: see `smac_gym.evaluation.metrics`.  The same
 ``--seed`` gives the same table whatever ``--workers``.
+
+A run replaces the outputs of an earlier run in ``--out`` (the files named
+above, `OUTPUTS`, figures included, even those this run does not draw); other
+files there are left alone.  ``--out`` is checked for writing, and model
+folders for their files, before any episode runs.  SIGINT (Ctrl-C) or SIGTERM
+stops the worker processes and exits with status 128 + the signal's number.
 """
 
 from __future__ import annotations
@@ -25,11 +31,14 @@ import argparse
 import csv
 import itertools
 import json
+import multiprocessing
 import os
 import platform
+import signal
 import sys
+import tempfile
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
+import zipfile
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -47,10 +56,29 @@ from smac_gym.rover.terrain import PRESETS
 
 #: The shipped models: agents/trained/<algo>_<rover>.
 TRAINED = Path(__file__).resolve().parents[1] / "agents" / "trained"
+#: Every file a run writes in --out (a new run replaces them all).
+OUTPUTS = ("summary.json", "summary.csv", "summary.md", "episodes.csv", "run.json",
+           "slip_energy.png", "fig5_wheel_paths.png", "fig6_wheel_xz_time.png", "fig3_belief.png",
+           "fig7_wheel_speeds.png")
+#: The files of a model folder (agents/train.py writes them).
+MODEL_FILES = ("config.yml", "model.zip", "vecnormalize.pkl")
+
+
+class Interrupted(Exception):
+    """SIGINT or SIGTERM arrived."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+def _interrupt(signum: int, frame: Any) -> None:
+    raise Interrupted(signum)
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0],
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument("--rovers", nargs="+", default=["rocker_bogie"],
                         help=f"rovers, from: {', '.join(ROVERS)}")
     parser.add_argument("--policies", nargs="+", default=list(POLICIES),
@@ -66,7 +94,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--seed", type=int, default=0, help="first seed")
     parser.add_argument("--out", type=Path, default=Path("runs/evaluation"), help="output folder")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1,
-                        help="worker processes (default: all cores)")
+                        help="worker processes (the default is this machine's cores)")
     args = parser.parse_args(argv)
     checks = (("rover", args.rovers, ROVERS), ("policy", args.policies, [*POLICIES, *LEARNED]),
               ("terrain", args.terrains or [], PRESETS),
@@ -92,6 +120,19 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
             if not (folder / "config.yml").is_file():
                 parser.error(f"no {policy} model for {rover} in {folder}; train one with "
                              "agents/train.py (docs/training.md) or pass --model PATH")
+            missing = [name for name in MODEL_FILES if not (folder / name).is_file()]
+            if missing:
+                parser.error(f"model folder {folder} lacks {', '.join(missing)} "
+                             "(agents/train.py writes them)")
+            if not zipfile.is_zipfile(folder / "model.zip"):
+                parser.error(f"model folder {folder}: model.zip is not a readable zip file "
+                             "(truncated?)")
+    try:  # refused now rather than after the whole run
+        args.out.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=args.out):
+            pass
+    except OSError as error:
+        parser.error(f"--out {args.out}: cannot write there ({error.strerror or error})")
     return args
 
 
@@ -113,8 +154,11 @@ def courses(args: argparse.Namespace) -> list[tuple[str, str]]:
 
 def write_outputs(out: Path, rows: list[dict[str, Any]], traces: dict[tuple, Trace],
                   run: dict[str, Any]) -> list[Path]:
-    """Write the summary files, the run record and the figures; returns the figure paths."""
+    """Write the summary files, the run record and the figures, in place of an earlier run's
+    (`OUTPUTS`); returns the figure paths."""
     out.mkdir(parents=True, exist_ok=True)
+    for name in OUTPUTS:
+        (out / name).unlink(missing_ok=True)
     keys = ["rover", "policy", "terrain", "friction", "episodes"] + [
         k for m in METRICS for k in (m, f"{m}_ci95")]
     (out / "summary.json").write_text(json.dumps([{k: r[k] for k in keys} for r in rows],
@@ -154,22 +198,56 @@ def _run(job: tuple[str, str, str, str], args: argparse.Namespace
                     model=model)
 
 
+def _run_job(work: tuple[tuple[str, str, str, str], argparse.Namespace]) -> tuple[Any, Any]:
+    """A worker's call: the job and its result."""
+    job, args = work
+    return job, _run(job, args)
+
+
+def _worker_signals() -> None:
+    """In a worker: Ctrl-C is the parent's to handle (it stops the pool), SIGTERM kills."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+def run_jobs(jobs: list[tuple[str, str, str, str]], args: argparse.Namespace,
+             progress: tqdm) -> dict[tuple[str, str, str, str], Any]:
+    """Every job's result, in worker processes; a signal stops them all (`Interrupted`)."""
+    results = {}
+    if args.workers == 1:
+        for job in jobs:
+            results[job] = _run(job, args)
+            progress.update(args.episodes)
+        return results
+    pool = multiprocessing.Pool(min(args.workers, len(jobs)), initializer=_worker_signals)
+    try:
+        for job, result in pool.imap_unordered(_run_job, [(job, args) for job in jobs]):
+            results[job] = result
+            progress.update(args.episodes)
+        pool.close()
+    except BaseException:
+        pool.terminate()  # the workers are stopped, not waited for
+        raise
+    finally:
+        pool.join()
+    return results
+
+
 def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
     jobs = [(p, t, f, r) for r in args.rovers for t, f in courses(args) for p in args.policies]
     started = time.perf_counter()
-    results: dict[tuple[str, str, str, str], tuple[dict[str, Any], Trace | None]] = {}
-    with tqdm(total=len(jobs) * args.episodes, desc="episodes", unit="ep") as progress:
-        if args.workers == 1:
-            for job in jobs:
-                results[job] = _run(job, args)
-                progress.update(args.episodes)
-        else:
-            with ProcessPoolExecutor(max_workers=min(args.workers, len(jobs))) as pool:
-                futures = {pool.submit(_run, job, args): job for job in jobs}
-                for future in as_completed(futures):
-                    results[futures[future]] = future.result()
-                    progress.update(args.episodes)
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, _interrupt)
+    try:
+        with tqdm(total=len(jobs) * args.episodes, desc="episodes", unit="ep") as progress:
+            results = run_jobs(jobs, args, progress)
+    except Interrupted as interrupted:
+        print(f"\nevaluate.py: stopped by {interrupted}; no results written", file=sys.stderr)
+        raise SystemExit(128 + interrupted.signum) from None
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
     rows = [results[job][0] for job in jobs]
     traces = {job: results[job][1] for job in jobs if results[job][1] is not None}
     run = {

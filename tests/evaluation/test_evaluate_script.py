@@ -3,8 +3,10 @@
 import csv
 import json
 import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -75,3 +77,76 @@ def test_step_climb_script_reports_the_front_wheels_rising_together_under_unifor
     seed, slip, left, right, offset, yaw = rows["uniform"]
     assert seed == "2" and 0.1 < float(slip) < 0.4
     assert 60 < int(left) < 120 and offset == "+0" and abs(float(yaw)) < 0.1
+
+
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])
+def test_a_signal_stops_the_workers_and_exits_without_a_traceback(tmp_path, signum):
+    process = subprocess.Popen(
+        [sys.executable, str(SCRIPT), "--policies", "uniform", "smac", "--terrains", "step",
+         "hill", "--frictions", "high", "--episodes", "20", "--workers", "2", "--out",
+         str(tmp_path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        env={**os.environ, "MPLBACKEND": "Agg"})
+    workers = []
+    deadline = time.monotonic() + 60
+    while len(workers) < 2 and time.monotonic() < deadline:  # wait until the pool is up
+        time.sleep(0.5)
+        workers = children(process.pid)
+    assert len(workers) >= 2, "the worker pool did not start"
+    process.send_signal(signum)
+    _, stderr = process.communicate(timeout=30)
+    assert process.returncode == 128 + signum, stderr
+    assert "Traceback" not in stderr and "stopped by" in stderr
+    time.sleep(0.5)
+    assert not [pid for pid in workers if alive(pid)], "workers left behind"
+    assert not (tmp_path / "summary.md").exists()
+
+
+def children(pid):
+    """The PIDs of a process's children (Linux /proc)."""
+    found = []
+    for status in Path("/proc").glob("[0-9]*/status"):
+        try:
+            fields = dict(line.split(":\t", 1) for line in status.read_text().splitlines()
+                          if ":\t" in line)
+        except OSError:
+            continue
+        if fields.get("PPid", "").strip() == str(pid):
+            found.append(int(status.parent.name))
+    return found
+
+
+def alive(pid):
+    try:
+        state = Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return False
+    return "State:\tZ" not in state
+
+
+def test_bad_outputs_and_model_folders_are_refused_before_any_episode(tmp_path):
+    blocked = tmp_path / "file"
+    blocked.write_text("")
+    result = run("--policies", "uniform", "--out", str(blocked / "out"))
+    assert result.returncode == 2 and "cannot write there" in result.stderr
+    empty = tmp_path / "model"
+    empty.mkdir()
+    (empty / "config.yml").write_text("algo: ppo\n")
+    result = run("--policies", "ppo", "--model", str(empty), "--out", str(tmp_path / "e"))
+    assert result.returncode == 2 and f"model folder {empty} lacks model.zip" in result.stderr
+    for name in ("model.zip", "vecnormalize.pkl"):
+        (empty / name).write_bytes(b"PK\x03\x04 truncated")
+    result = run("--policies", "ppo", "--model", str(empty), "--out", str(tmp_path / "e"))
+    assert result.returncode == 2 and "not a readable zip" in result.stderr
+    assert "(default: 12)" in run("--help").stdout
+
+
+def test_a_second_run_replaces_the_first_runs_outputs(tmp_path):
+    assert run("--policies", "uniform", "smac", "--terrains", "hill", "--frictions", "high",
+               "--episodes", "1", "--workers", "1", "--out", str(tmp_path)).returncode == 0
+    assert (tmp_path / "fig5_wheel_paths.png").is_file()  # drawn for SMAC
+    (tmp_path / "notes.txt").write_text("mine")
+    assert run("--policies", "uniform", "--terrains", "hill", "--frictions", "high",
+               "--episodes", "1", "--workers", "1", "--out", str(tmp_path)).returncode == 0
+    assert not (tmp_path / "fig5_wheel_paths.png").exists()  # the earlier run's figure is gone
+    assert "smac" not in (tmp_path / "summary.md").read_text()
+    assert (tmp_path / "notes.txt").read_text() == "mine"  # not the run's: left alone

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 from typing import Any, Protocol, runtime_checkable
 
+import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
@@ -46,3 +47,27 @@ class Policy(Protocol):
 def starts_episode(episode_start: NDArray[np.bool_] | bool | None) -> bool:
     """Whether a ``predict`` call's ``episode_start`` says an episode begins."""
     return bool(np.any(episode_start)) if episode_start is not None else False
+
+
+def check_raw_observation(env: gym.Env, reader: str) -> None:
+    """Refuse an env whose wrappers change the observation that ``reader`` reads by name.
+
+    SMAC reads the sensors by their place in ``env.unwrapped.obs_slices``; a
+    wrapper that normalises, stacks or transforms the observation would hand
+    it other numbers in those places, silently.  Wrappers that leave the
+    observation as it is (``TimeLimit``, ``OrderEnforcing``,
+    ``PassiveEnvChecker``, ``RecordEpisodeStatistics``, SB3's ``Monitor``,
+    `smac_gym.wrappers.SMACInfo` and ``ResidualSpeedAction``) are fine.
+
+    Raises:
+        ValueError: naming the wrapper.
+    """
+    raw = env.unwrapped.observation_space
+    layer = env
+    while isinstance(layer, gym.Wrapper):
+        if isinstance(layer, gym.ObservationWrapper) or layer.observation_space != raw:
+            raise ValueError(f"{reader} reads the env's raw sensor readings, but the "
+                             f"{type(layer).__name__} wrapper changes the observation; give it "
+                             "the env without observation wrappers (SMACInfo or "
+                             "ResidualSpeedAction can run SMAC inside a wrapped env)")
+        layer = layer.env

@@ -12,7 +12,7 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-from smac_gym.policies.base import starts_episode
+from smac_gym.policies.base import check_raw_observation, starts_episode
 from smac_gym.rover.geometry import SIDES, WHEEL_ORDER
 from smac_gym.smac.controller import WheelSpeedController
 from smac_gym.smac.estimator import SMACEstimator, SMACParams
@@ -86,11 +86,12 @@ class _SpeedControllerPolicy:
         """Whether this call begins an episode: as told, or because none is in progress."""
         return starts_episode(episode_start) or not self._in_episode
 
-    @staticmethod
-    def _single(observation: NDArray) -> NDArray:
+    def _single(self, observation: NDArray) -> NDArray:
         observation = np.asarray(observation)
-        if observation.ndim != 1:
-            raise ValueError("this policy drives one environment: pass a 1-D observation")
+        if observation.shape != self.rover.observation_space.shape:  # type: ignore[attr-defined]
+            raise ValueError(f"this policy drives one environment: pass one raw observation of "
+                             f"shape {self.rover.observation_space.shape}, "  # type: ignore
+                             f"got {observation.shape}")
         return observation
 
 
@@ -99,7 +100,10 @@ class SMACPolicy(_SpeedControllerPolicy):
 
     It reads only the observation, plus the start pose of each episode (which
     anchors its map in world coordinates): pass ``episode_start=True`` with the
-    first observation after each reset (`smac_gym.policies.base`).  Keyword arguments are the
+    first observation after each reset (`smac_gym.policies.base`).  It refuses an
+    env wrapped in an observation-changing wrapper and observations of another
+    shape (`smac_gym.policies.base.check_raw_observation` lists the wrappers
+    that are fine).  Keyword arguments are the
     `SMACParams` fields (grid step, window, σ's, slip probability).
 
     Args:
@@ -116,6 +120,7 @@ class SMACPolicy(_SpeedControllerPolicy):
 
     def __init__(self, env: gym.Env, speed: float | None = None, deadband: float = 0.05,
                  **params: float) -> None:
+        check_raw_observation(env, "SMACPolicy")
         super().__init__(env, speed, deadband)
         self.params = SMACParams(**params)
         self.estimator = SMACEstimator(

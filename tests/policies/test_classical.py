@@ -116,3 +116,17 @@ def test_smac_acceptance_figures(terrain, rover):
     assert smac["terrain_rmse_cm"] <= (2.0 if terrain == "step" else 1.0)
     assert smac["localization_rmse_cm"] <= 2.0
     assert smac["slip_per_meter"] <= 0.7 * uniform["slip_per_meter"]
+
+
+def test_smac_refuses_observations_it_cannot_read(make_env):
+    from gymnasium.wrappers import FrameStackObservation, NormalizeObservation
+
+    for wrapper in (NormalizeObservation, lambda env: FrameStackObservation(env, 2)):
+        with pytest.raises(ValueError, match="raw sensor readings"):
+            SMACPolicy(wrapper(make_env()))
+    env = make_env()
+    policy = SMACPolicy(env)
+    obs, _ = env.reset(seed=0)
+    with pytest.raises(ValueError, match="shape \\(30,\\)"):
+        policy.predict(obs[:-1], episode_start=True)
+    SMACInfo(env)  # wrappers that leave the observation as it is are fine

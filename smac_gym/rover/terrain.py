@@ -47,6 +47,13 @@ OBSTACLE_X = 1.0
 #: The goal line lies this far past the end of the last obstacle, m (the rear
 #: wheel is then clear of it).
 GOAL_MARGIN = 0.6
+#: A user profile may deviate this much from z = 0 on the start area, m: it is
+#: levelled there (measured profiles are never exactly flat); more is an error.
+START_TOLERANCE = 0.005
+#: Past the start area, the levelling fades out over this distance, m.
+START_BLEND = 0.1
+#: The last goal line a course can have, m (the rover needs room past it).
+LAST_GOAL_X = COURSE_X[1] - 1.0
 
 
 
@@ -88,32 +95,58 @@ class Terrain:
         The profile is linearly interpolated onto the course grid and held at its
         end values beyond its first and last sample.
 
+        The start area (x ≤ `FLAT_START_END`) is where the rover stands at
+        reset: the profile must cover it, and be flat at z = 0 there to within
+        `START_TOLERANCE` (5 mm).  Within the tolerance it is levelled: set to
+        0 on the start area, the correction fading out over the next
+        `START_BLEND` so that no step appears.
+
         Args:
             x: strictly increasing positions, m.
             z: ground heights at ``x``, m.
             right: optional ``(x, z)`` of a different profile under the right
                 wheels; by default both sides get ``(x, z)``.
-            goal_x: goal line, m; by default `GOAL_MARGIN` past the last sample
-                where the profile changes.
+            goal_x: goal line, m: past the start area and past the last change of
+                the profile, at most `LAST_GOAL_X`.  By default `GOAL_MARGIN`
+                past the last sample where the profile changes (if that is
+                beyond the course, as with measured noise that never stops
+                changing: past the last one that departs from the profile's
+                final height by more than `START_TOLERANCE`).
             name: a label.
 
         Raises:
             ValueError: NaN or infinite samples, non-increasing x, heights outside
-                `HEIGHT_RANGE`, or a profile that is not flat at z = 0 on the
-                start area (x ≤ `FLAT_START_END`).
+                `HEIGHT_RANGE`; a profile that does not cover the start area,
+                changes beyond the course's end (x in millimetres?) or departs
+                from z = 0 on the start area by more than the tolerance (the
+                message says by how much and where); a goal line that is not past
+                the start and the profile's last change, or beyond `LAST_GOAL_X`.
         """
         grid = course_grid()
         z_left = _resample(grid, x, z, "left")
         z_right = z_left if right is None else _resample(grid, right[0], right[1], "right")
+        changes = np.nonzero((np.abs(np.diff(z_left)) > 1e-9)
+                             | (np.abs(np.diff(z_right)) > 1e-9))[0]
+        last_change = float(grid[changes[-1] + 1]) if len(changes) else FLAT_START_END
         if goal_x is None:
-            changes = np.nonzero(
-                (np.abs(np.diff(z_left)) > 1e-9) | (np.abs(np.diff(z_right)) > 1e-9)
-            )[0]
-            last = grid[changes[-1] + 1] if len(changes) else OBSTACLE_X
-            goal_x = float(last + GOAL_MARGIN)
-        if not COURSE_X[0] < goal_x < COURSE_X[1] - 1.0:
-            raise ValueError(f"goal_x={goal_x} m must lie within {COURSE_X[0]}..{COURSE_X[1] - 1}")
-        return cls(name, grid, z_left, z_right, float(goal_x))
+            goal_x = max(last_change, OBSTACLE_X) + GOAL_MARGIN
+            if goal_x > LAST_GOAL_X:  # noise to the end: where the profile settles instead
+                far = np.nonzero((np.abs(z_left - z_left[-1]) > START_TOLERANCE)
+                                 | (np.abs(z_right - z_right[-1]) > START_TOLERANCE))[0]
+                last_change = float(grid[far[-1] + 1]) if len(far) else FLAT_START_END
+                goal_x = max(last_change, OBSTACLE_X) + GOAL_MARGIN
+                if goal_x > LAST_GOAL_X:
+                    raise ValueError(
+                        f"the profile changes up to x = {last_change:.2f} m, so its goal line "
+                        f"({GOAL_MARGIN} m past that) would lie beyond the last one the course "
+                        f"allows, x = {LAST_GOAL_X} m: pass goal_x, or end the profile earlier")
+        goal_x = float(goal_x)
+        if not max(FLAT_START_END, last_change) < goal_x <= LAST_GOAL_X:
+            raise ValueError(
+                f"goal_x = {goal_x} m must lie past the start area (x > {FLAT_START_END} m) and "
+                f"past the profile's last change (x = {last_change:.2f} m), at most "
+                f"{LAST_GOAL_X} m")
+        return cls(name, grid, z_left, z_right, goal_x)
 
     @classmethod
     def preset(cls, name: str, np_random: np.random.Generator | None = None) -> Terrain:
@@ -191,13 +224,41 @@ def _resample(grid: NDArray[np.float64], x: ArrayLike, z: ArrayLike, side: str) 
         raise ValueError(f"{side} profile: x must be strictly increasing")
     if z_arr.min() <= HEIGHT_RANGE[0] or z_arr.max() >= HEIGHT_RANGE[1]:
         raise ValueError(f"{side} profile: heights must lie within {HEIGHT_RANGE} m")
+    if x_arr[0] > FLAT_START_END:
+        raise ValueError(f"{side} profile starts at x = {x_arr[0]:g} m, past the start area "
+                         f"(x ≤ {FLAT_START_END} m): a profile must cover the course from the "
+                         "start (are its x in metres?)")
+    beyond = x_arr > grid[-1]
+    if beyond.any() and np.ptp(np.append(z_arr[beyond], np.interp(grid[-1], x_arr, z_arr))) > 0:
+        raise ValueError(f"{side} profile changes beyond the course's end (x = {grid[-1]:g} m; "
+                         f"its samples reach x = {x_arr[-1]:g} m): are its x in metres?")
     z_grid = np.interp(grid, x_arr, z_arr)
-    if np.any(np.abs(z_grid[grid <= FLAT_START_END]) > 1e-9):
+    start = grid <= FLAT_START_END
+    worst = int(np.argmax(np.abs(np.where(start, z_grid, 0.0))))
+    if abs(z_grid[worst]) > START_TOLERANCE:
         raise ValueError(
-            f"{side} profile must be flat at z = 0 for x ≤ {FLAT_START_END} m "
-            "(the rover starts there, on flat ground)"
-        )
-    return z_grid
+            f"{side} profile departs from z = 0 by {1000 * z_grid[worst]:+.1f} mm at "
+            f"x = {grid[worst]:.2f} m, on the start area (x ≤ {FLAT_START_END} m) where the "
+            f"rover stands at reset; up to {1000 * START_TOLERANCE:g} mm is levelled")
+    return _level_start(grid, z_grid)
+
+
+def _level_start(grid: NDArray[np.float64], z: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``z`` set to 0 on the start area, the correction fading out over `START_BLEND` after it.
+
+    The correction past the start is the height at the start area's end,
+    times a half cosine from 1 to 0: the profile stays continuous and is moved
+    by at most `START_TOLERANCE`.  A profile already at 0 there is unchanged.
+    """
+    start = grid <= FLAT_START_END
+    edge = z[start][-1]
+    if not np.any(z[start]):
+        return z
+    levelled = z.copy()
+    levelled[start] = 0.0
+    fade = ~start & (grid < FLAT_START_END + START_BLEND)
+    levelled[fade] -= edge * (1.0 - _cosine_ramp((grid[fade] - FLAT_START_END) / START_BLEND))
+    return levelled
 
 
 # ------------------------------------------------------------------ presets

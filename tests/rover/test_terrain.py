@@ -1,7 +1,14 @@
 import numpy as np
 import pytest
 
-from smac_gym.rover.terrain import COURSE_X, PRESETS, RESOLUTION, Terrain
+from smac_gym.rover.terrain import (
+    COURSE_X,
+    FLAT_START_END,
+    LAST_GOAL_X,
+    PRESETS,
+    RESOLUTION,
+    Terrain,
+)
 
 
 def test_presets_share_the_grid_and_start_flat():
@@ -50,7 +57,7 @@ def test_from_profile_interpolates_and_extends():
     [([0.0, np.nan, 2.0], [0.0, 0.0, 0.0], "NaN"),
      ([0.0, 2.0, 1.0], [0.0, 0.0, 0.0], "increasing"),
      ([0.0, 1.0], [0.0], "equal length"),
-     ([0.0, 0.3, 2.0], [0.0, 0.1, 0.1], "flat"),
+     ([0.0, 0.3, 2.0], [0.0, 0.1, 0.1], "departs from z = 0 by \\+100.0 mm at x = 0.30 m"),
      ([0.0, 1.0, 2.0], [0.0, 0.0, 5.0], "heights")],
 )
 def test_bad_profiles_are_refused(x, z, message):
@@ -69,3 +76,36 @@ def test_wheel_centre_path_is_the_dilated_ground():
     assert np.all(np.diff(zc) >= -1e-12)  # never dips on a step up
     _, hill = Terrain.preset("hill").wheel_centre_path(r)
     assert hill.max() == pytest.approx(0.08 + r, abs=1e-3)
+
+
+def test_a_measured_start_area_is_levelled_within_the_tolerance():
+    rng = np.random.default_rng(0)
+    x = np.linspace(-1.5, 3.0, 451)
+    hill = np.where((x > 1.0) & (x < 1.6), 0.04 * (1 - np.cos(2 * np.pi * (x - 1.0) / 0.6)), 0.0)
+    for _ in range(40):
+        noisy = hill + rng.normal(0.0, 1e-3, x.shape).clip(-4e-3, 4e-3)  # a laser scan's noise
+        terrain = Terrain.from_profile(x, noisy)
+        start = terrain.x <= FLAT_START_END
+        assert not terrain.z_left[start].any()
+        assert np.abs(np.diff(terrain.z_left)).max() < 0.02  # no step where the levelling ends
+        assert 1.6 < terrain.goal_x <= LAST_GOAL_X  # noise past the hill: still a goal
+    with pytest.raises(ValueError, match="departs from z = 0 by \\+8.0 mm at x = 0.20 m"):
+        Terrain.from_profile(x, np.where(np.abs(x - 0.2) < 1e-9, 0.008, 0.0) + hill)
+
+
+@pytest.mark.parametrize("x, z, message", [
+    (np.linspace(10.0, 20.0, 11), np.zeros(11), "starts at x = 10 m"),  # not the course's x
+    (np.linspace(0.0, 2000.0, 201), np.where(np.linspace(0, 2000, 201) > 1000, 0.08, 0.0),
+     "beyond the course's end"),  # millimetres
+])
+def test_a_profile_that_does_not_cover_the_course_is_refused(x, z, message):
+    with pytest.raises(ValueError, match=message):
+        Terrain.from_profile(x, z)
+
+
+@pytest.mark.parametrize("goal_x", [0.0, 0.6, 1.2, 9.0])
+def test_a_goal_not_past_the_start_and_the_obstacle_is_refused(goal_x):
+    x = np.array([-1.5, 1.0, 1.5, 8.5])
+    with pytest.raises(ValueError, match="goal_x"):
+        Terrain.from_profile(x, np.array([0.0, 0.0, 0.05, 0.05]), goal_x=goal_x)
+

@@ -21,7 +21,8 @@ class SMACInfo(gym.Wrapper):
     (``position``, m), the belief's spread (``position_std``, m), the estimated
     front wheel x (``front_position``, m), and ``command``: the wheel speeds
     SMAC would command (rad/s, in `WHEEL_ORDER`) — features for a learned
-    policy, or a baseline for a residual one.  Keyword arguments go to
+    policy, or a baseline for a residual one — and ``dropped``: the readings
+    this tick's update dropped as impossible (`smac_gym.smac.estimator`).  Keyword arguments go to
     `SMACPolicy` (its `SMACParams`).
     """
 
@@ -37,6 +38,7 @@ class SMACInfo(gym.Wrapper):
             "position_std": {side: estimator.localizers[side].std for side in SIDES},
             "front_position": {side: estimator.front_position(side) for side in SIDES},
             "command": self.smac.last_command.copy(),
+            "dropped": estimator.dropped,
         }
         return info
 

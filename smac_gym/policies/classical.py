@@ -19,6 +19,9 @@ from smac_gym.smac.estimator import SMACEstimator, SMACParams
 from smac_gym.smac.kinematics import PlanarKinematics
 from smac_gym.smac.terrain_profile import TerrainProfile
 
+#: An encoder step beyond this many times what the wheel can roll in a tick is a bad reading.
+MAX_ROLL_FACTOR = 3.0
+
 
 class UniformSpeedPolicy:
     """Every wheel at ``target_speed / r``: the baseline that ignores the terrain.
@@ -123,10 +126,12 @@ class SMACPolicy(_SpeedControllerPolicy):
         check_raw_observation(env, "SMACPolicy")
         super().__init__(env, speed, deadband)
         self.params = SMACParams(**params)
+        radius = self.rover.geometry.wheel_radius  # type: ignore[attr-defined]
         self.estimator = SMACEstimator(
-            self.kinematics, self.rover.geometry.wheel_radius,  # type: ignore[attr-defined]
-            self.rover.obs_slices, self.rover.suspension_names,  # type: ignore[attr-defined]
-            self.params)
+            self.kinematics, radius, self.rover.obs_slices,  # type: ignore[attr-defined]
+            self.rover.suspension_names, self.params,  # type: ignore[attr-defined]
+            # an encoder step longer than this is impossible: 3x the fastest roll per tick
+            max_roll=MAX_ROLL_FACTOR * self.rover.max_wheel_speed * self.rover.dt * radius)
 
     def reset(self, observation: NDArray) -> None:
         """Start a new episode from its first observation (the env's start pose anchors it)."""

@@ -17,6 +17,18 @@ ground, so the first reading of pitch and of every suspension angle is taken as
 its zero; this removes the sensors' per-episode biases.  The start pose (body
 x, z) anchors the map in world coordinates; nothing else comes from outside the
 observation.
+
+Bad readings (ours).  A reading that cannot be true is dropped, never used:
+a non-finite value; a pitch beyond ±90° or a suspension angle beyond ±180°
+(outside the sensors' range); a middle-wheel encoder step longer than the
+wheel can roll in the ticks since its last good reading (`SMACEstimator`'s
+``max_roll``).  A tick whose attitude or suspension readings are dropped is
+a motion prediction only: no measurement update, no new profile point; a
+dropped encoder reading is replaced by the displacement of the last good tick,
+and the next good reading corrects what was assumed.  `SMACEstimator.dropped`
+says what the last update dropped.  A dropped tick costs less than a normal one.
+After `RESYNC_TICKS` implausible encoder readings in a row the encoder is
+re-anchored on the current reading (its zero moved).
 """
 
 from __future__ import annotations
@@ -31,6 +43,12 @@ from smac_gym.rover.geometry import SIDES, WHEEL_ORDER
 from smac_gym.smac.kinematics import SuspensionKinematics, Vec2
 from smac_gym.smac.localization import MarkovLocalizer, sensor_log_likelihood
 from smac_gym.smac.terrain_profile import TerrainProfile
+
+#: The range of a plausible pitch reading (an AHRS gives ±90°) and suspension angle, rad.
+MAX_PITCH = math.pi / 2
+MAX_JOINT_ANGLE = math.pi
+#: Implausible encoder readings in a row after which the encoder is re-anchored.
+RESYNC_TICKS = 5
 
 
 @dataclass(frozen=True)
@@ -101,6 +119,8 @@ class SMACEstimator:
         suspension_names: observation names of the suspension angles, in the
             kinematics' joint order.
         params: estimator parameters.
+        max_roll: the longest arc a middle wheel can roll in one tick, m (a
+            longer encoder step is dropped as impossible); None: no limit.
     """
 
     def __init__(
@@ -110,27 +130,43 @@ class SMACEstimator:
         obs_slices: dict[str, slice],
         suspension_names: list[str],
         params: SMACParams | None = None,
+        max_roll: float | None = None,
     ) -> None:
         self.kinematics = kinematics
+        self.max_roll = math.inf if max_roll is None else float(max_roll)
         self.wheel_radius = wheel_radius
         self.params = params or SMACParams()
         self._pitch = obs_slices["imu_pitch"].start
         self._angles = [obs_slices[name].start for name in suspension_names]
         self._middle_encoder = [obs_slices["wheel_angle"].start + WHEEL_ORDER.index(f"middle_{s}")
                                 for s in SIDES]
-        self._previous_encoder = [0.0] * len(SIDES)
+        self._previous_encoder: list[float | None] = [None] * len(SIDES)
+        self._rolled = [0.0] * len(SIDES)  # the last good tick's arc, m
+        self._guessed = [0.0] * len(SIDES)  # arcs assumed since the last good reading, m
+        self._stale = [0] * len(SIDES)  # ticks since the last good encoder reading
         self._carrier = [0.0] * len(SIDES)
+        #: What the last `update` (or `reset`) dropped: ``"attitude"`` (pitch or a
+        #: suspension angle) and/or ``"encoder_left"``, ``"encoder_right"``; empty if nothing.
+        self.dropped: tuple[str, ...] = ()
         self.profiles: dict[str, TerrainProfile] = {}
         self.localizers: dict[str, MarkovLocalizer] = {}
         self.offsets: dict[str, tuple[Vec2, Vec2]] = {}
         self._zero_pitch = 0.0
         self._zero_angles = [0.0] * len(suspension_names)
 
-    def _measure(self, observation: NDArray) -> tuple[dict[str, tuple[Vec2, Vec2]], list[float]]:
+    def _attitude(self, observation: NDArray) -> tuple[float, list[float]] | None:
+        """Pitch and suspension angles as read, rad, or None if a reading cannot be true."""
+        pitch = float(observation[self._pitch])
+        angles = [float(observation[i]) for i in self._angles]
+        if not abs(pitch) <= MAX_PITCH or not all(abs(a) <= MAX_JOINT_ANGLE for a in angles):
+            return None  # NaN fails the comparison too
+        return pitch, angles
+
+    def _measure(self, pitch: float, angles: list[float]
+                 ) -> tuple[dict[str, tuple[Vec2, Vec2]], list[float]]:
         """Δf, Δb per side, and the pitch of each middle wheel's carrier link (rad)."""
-        pitch = float(observation[self._pitch]) - self._zero_pitch
-        angles = [float(observation[i]) - zero for i, zero in zip(self._angles, self._zero_angles,
-                                                                   strict=True)]
+        pitch -= self._zero_pitch
+        angles = [a - zero for a, zero in zip(angles, self._zero_angles, strict=True)]
         carrier = [self.kinematics.carrier_pitch(pitch, angles, side, "middle") for side in SIDES]
         return self.kinematics.offsets(pitch, angles), carrier
 
@@ -142,9 +178,17 @@ class SMACEstimator:
             body_x, body_z: the body's start position in world coordinates, m.
         """
         p = self.params
-        self._zero_pitch = float(observation[self._pitch])
-        self._zero_angles = [float(observation[i]) for i in self._angles]
-        self._previous_encoder = [float(observation[i]) for i in self._middle_encoder]
+        attitude = self._attitude(observation)
+        # a bad first reading leaves the sensors uncalibrated (zero offsets) rather than NaN
+        self._zero_pitch, self._zero_angles = attitude or (0.0, [0.0] * len(self._angles))
+        encoders = [float(observation[i]) for i in self._middle_encoder]
+        self._previous_encoder = [e if math.isfinite(e) else None for e in encoders]
+        self._rolled = [0.0] * len(SIDES)
+        self._guessed = [0.0] * len(SIDES)
+        self._stale = [0] * len(SIDES)
+        self.dropped = (() if attitude else ("attitude",)) + tuple(
+            f"encoder_{side}" for side, e in zip(SIDES, self._previous_encoder, strict=True)
+            if e is None)
         zeros = [0.0] * len(self._angles)
         for side in SIDES:
             mx, mz = self.kinematics.wheel_centre(0.0, zeros, side, "middle")
@@ -158,23 +202,57 @@ class SMACEstimator:
                 x_middle, cell=p.cell, window=p.window, sigma_motion=p.sigma_motion,
                 sigma_motion_rel=p.sigma_motion_rel, p_slip=p.p_slip, slip_edge=p.slip_edge,
                 grid_origin=profile.x0)
-        self.offsets, self._carrier = self._measure(observation)
+        self.offsets, self._carrier = self._measure(*(attitude or (0.0, zeros)))
         self._smoothers = {side: LocalLineFit(p.smoothing) for side in SIDES}
 
+    def _roll(self, k: int, encoder: float, carrier: float, carrier_before: float
+              ) -> float | None:
+        """The arc side ``k``'s middle wheel rolled this tick, m, or None (a dropped reading).
+
+        The encoder's turn plus the turn of the bogie it is mounted on, less the
+        arcs assumed for the ticks whose readings were dropped since the last
+        good one (the encoder counted those ticks too).
+        """
+        previous = self._previous_encoder[k]
+        self._stale[k] += 1
+        if not math.isfinite(encoder):
+            return None
+        if previous is None:  # nothing to difference against yet: anchor here
+            self._previous_encoder[k], self._stale[k] = encoder, 0
+            return None
+        rolled = (encoder - previous + carrier - carrier_before) * self.wheel_radius
+        if abs(rolled) > self.max_roll * self._stale[k]:
+            if self._stale[k] >= RESYNC_TICKS:  # the encoder's zero moved: follow it
+                self._previous_encoder[k], self._stale[k] = encoder, 0
+            return None
+        self._previous_encoder[k], self._stale[k] = encoder, 0
+        if self._guessed[k]:
+            rolled, self._guessed[k] = rolled - self._guessed[k], 0.0
+        return rolled
+
     def update(self, observation: NDArray) -> None:
-        """One tick of both sides: predict, update, extend the profile."""
+        """One tick of both sides: predict, update, extend the profile (bad readings dropped)."""
         p = self.params
-        self.offsets, carrier = self._measure(observation)
+        attitude = self._attitude(observation)
+        dropped = () if attitude else ("attitude",)
+        if attitude:
+            self.offsets, carrier = self._measure(*attitude)
+        else:  # the suspension as last seen: the tick is a motion prediction only
+            carrier = self._carrier
         for k, side in enumerate(SIDES):
             profile, localizer = self.profiles[side], self.localizers[side]
-            # the arc rolled: the encoder's turn plus the turn of the bogie it is mounted on
-            encoder = float(observation[self._middle_encoder[k]])
-            rolled = (encoder - self._previous_encoder[k] + carrier[k] - self._carrier[k]) \
-                * self.wheel_radius
-            self._previous_encoder[k] = encoder
-            self._carrier[k] = carrier[k]
+            rolled = self._roll(k, float(observation[self._middle_encoder[k]]), carrier[k],
+                                self._carrier[k])
+            if rolled is None:  # the motion model's guess: as the last good tick
+                dropped += (f"encoder_{side}",)
+                rolled = self._rolled[k]
+                self._guessed[k] += rolled
+            else:
+                self._rolled[k] = rolled
             slope = profile.slope(localizer.map)
             localizer.predict(rolled / math.sqrt(1.0 + slope * slope))
+            if not attitude:
+                continue
             front, rear = self.offsets[side]
             first = int(round((localizer.origin - profile.x0) / profile.step))
             n = localizer.n
@@ -188,6 +266,8 @@ class SMACEstimator:
                 rear, p.sigma_rear, front_term))
             x = localizer.map
             profile.add(*self._smoothers[side].add(x + front[0], profile.height(x) + front[1]))
+        self._carrier = carrier
+        self.dropped = dropped
 
     def position(self, side: str) -> float:
         """The middle wheel's estimated x̂ (the belief's maximum), m."""

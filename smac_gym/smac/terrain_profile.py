@@ -161,10 +161,20 @@ class TerrainProfile:
         weight = shift - k
         lo = first + k
         if lo < 0 or lo + count + 1 > self._n + self._tail + 2:
-            raise ValueError("cells outside the profile's buffer")
+            return self._heights_outside(lo, count, weight)
         z = self._z
         if weight == 0.0:  # on the grid: the heights themselves (a read-only view)
             view = z[lo : lo + count]
             view.flags.writeable = False
             return view
         return z[lo : lo + count] * (1.0 - weight) + z[lo + 1 : lo + count + 1] * weight
+
+    def _heights_outside(self, lo: int, count: int, weight: float) -> NDArray[np.float64]:
+        """`heights_on_grid` for cells reaching past the buffer: as `height` defines T there,
+        flat before x0 and extrapolated with `end_slope` past the end (the rover reversing
+        behind where its map starts, or the estimate jumping far ahead)."""
+        index = lo + np.arange(count + 1)
+        inside = np.clip(index, 0, self._n - 1)
+        z = self._z[inside] + np.maximum(index - (self._n - 1), 0) * self.step * self._end_slope
+        return z[:-1] * (1.0 - weight) + z[1:] * weight
+

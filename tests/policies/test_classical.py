@@ -94,7 +94,8 @@ def test_smac_and_oracle_beat_uniform_on_the_hill(make_env, uniform, env_id):
 def test_smac_info_wrapper(make_env, uniform):
     env = SMACInfo(make_env(terrain="hill"))
     obs, info = env.reset(seed=0)
-    assert set(info["smac"]) == {"position", "position_std", "front_position", "command"}
+    assert set(info["smac"]) == {"position", "position_std", "front_position", "command",
+                                 "dropped"}
     policy = uniform(env)
     for _ in range(20):
         obs, _, _, _, info = env.step(policy.predict(obs)[0])

@@ -30,6 +30,7 @@ ALLOWED = {
     "wrappers": {"wrappers", "policies", "rover"},
     "evaluation": {"evaluation", "policies", "smac", "rover"},
     "bench": {"bench", "policies", "rover"},
+    "soak": {"soak", "policies", "rover"},
     "rl": {"rl", "evaluation", "policies", "smac", "rover", "wrappers"},
 }
 #: Imports allowed inside a function only: (importing part, imported part).

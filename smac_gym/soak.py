@@ -25,6 +25,7 @@ one is not.
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import math
 import multiprocessing
@@ -59,7 +60,7 @@ INFO_ARRAYS = ("slip_velocity", "slip_ratio", "wheel_speed", "wheel_torque", "wh
 def _actions(mode: str, rng: np.random.Generator) -> Any:
     """An endless supply of actions for ``mode``."""
     sticky = rng.uniform(-1, 1, 6)
-    for step in range(10**9):
+    for step in itertools.count():
         if mode == "uniform":
             yield rng.uniform(-1, 1, 6)
         elif mode == "bang_bang":

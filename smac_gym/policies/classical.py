@@ -68,6 +68,7 @@ class _SpeedControllerPolicy:
             self.kinematics.links, rover.geometry.wheel_radius,  # type: ignore[attr-defined]
             rover.max_wheel_speed)  # type: ignore[attr-defined]
         self._in_episode = False
+        self._observation_shape = rover.observation_space.shape  # type: ignore[attr-defined]
         self.last_command = np.zeros(len(WHEEL_ORDER))
         # where the controller's (front, middle, rear) of each side go in WHEEL_ORDER
         self._wheel_index = {side: [WHEEL_ORDER.index(f"{p}_{side}") for p in
@@ -91,10 +92,9 @@ class _SpeedControllerPolicy:
 
     def _single(self, observation: NDArray) -> NDArray:
         observation = np.asarray(observation)
-        if observation.shape != self.rover.observation_space.shape:  # type: ignore[attr-defined]
+        if observation.shape != self._observation_shape:
             raise ValueError(f"this policy drives one environment: pass one raw observation of "
-                             f"shape {self.rover.observation_space.shape}, "  # type: ignore
-                             f"got {observation.shape}")
+                             f"shape {self._observation_shape}, got {observation.shape}")
         return observation
 
 

@@ -114,8 +114,6 @@ class RolloutCollector(gym.Wrapper):
         self.frames: list[NDArray] = []
         #: Whether the next step begins an episode.
         self.episode_start = True
-        torch.set_num_threads(1)  # one CPU per env process
-        torch.distributions.Distribution.set_default_validate_args(False)
 
     def reset(self, **kwargs: Any) -> tuple[NDArray, dict[str, Any]]:
         observation, info = self.env.reset(**kwargs)
@@ -234,6 +232,9 @@ class _Collecting:
     rank: int
 
     def __call__(self) -> RolloutCollector:
+        # runs in the env's own process: one CPU for it, no per-step argument checks
+        torch.set_num_threads(1)
+        torch.distributions.Distribution.set_default_validate_args(False)
         return RolloutCollector(self.env_fn(), self.frame_stack, self.rank)
 
 

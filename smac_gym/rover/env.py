@@ -70,7 +70,7 @@ class RoverEnv(gym.Env):
     | 5     | rear_right    | ω_max |
 
     Finite actions outside [-1, 1] are clipped; a wrong shape or NaN raises
-    ValueError.
+    ValueError, a non-real dtype (complex) TypeError.
 
     ## Observation Space
     ``Box(-inf, inf, (30,), float32)``, laid out by name in ``obs_slices``:

@@ -18,8 +18,8 @@ def test_every_results_table_is_embedded_from_a_run_folder():
         outside = docs.BLOCK.sub("", path.read_text())
         assert not RESULTS_HEADER.search(outside), f"{path.name}: a results table typed in by hand"
         for match in docs.BLOCK.finditer(path.read_text()):
-            folder = ROOT / match["source"]
-            assert folder.name == "summary.md" and (folder.parent / "run.json").is_file()
+            summary = ROOT / match["source"]
+            assert summary.name == "summary.md" and (summary.parent / "run.json").is_file()
 
 
 def test_a_changed_table_is_found_and_rewritten(tmp_path):

@@ -114,7 +114,9 @@ class RoverEnv(gym.Env):
     ``wheel_speed_command`` (rad/s), ``wheel_torque`` (N·m, mean over the step),
     ``wheel_power`` (W, mean τ·ω), ``contact_normal_force`` (N, at the end of the
     step; on soil the soil's normal force, mean over the step, plus any rigid
-    contact), ``wheel_centres`` (6, 3) m; the soil's ground truth
+    contact), ``contact_angle`` (rad, the slope of the ground under the wheel
+    along the heading, from its contact normals at the end of the step; NaN
+    for a wheel in the air), ``wheel_centres`` (6, 3) m; the soil's ground truth
     ``sinkage`` (m, at the end of the step), ``drawbar_pull`` (N),
     ``soil_normal_force`` (N) and ``soil_resistive_torque`` (N·m), means over
     the step, zeros on rigid ground and on rigid obstacles (sinkage is not
@@ -256,6 +258,7 @@ class RoverEnv(gym.Env):
             "start_pose": {key: value.copy() for key, value in self.start_pose.items()},
             "base_position": self._state.base_position.copy(),
             "wheel_centres": self._state.wheel_centres.copy(),
+            "contact_angle": self._state.contact_angles.copy(),
             "sinkage": self.sim.soil_readings["sinkage"].copy(),
             "terrain": self.terrain.name,
             "ground": self.ground.name,
@@ -379,6 +382,7 @@ class RoverEnv(gym.Env):
             "wheel_torque": torque,
             "wheel_power": power,
             "contact_normal_force": after.contact_forces.copy(),
+            "contact_angle": after.contact_angles.copy(),
             **{key: value.copy() for key, value in self.sim.soil_readings.items()},
             "wheel_centres": after.wheel_centres.copy(),
             "base_position": after.base_position.copy(),

@@ -84,6 +84,16 @@ class RoverState:
     """(6,) N, summed normal force of each wheel's contacts with the ground (on
     soil, the soil's normal force, mean over the last `RoverSim.run`, plus any
     rigid contact)."""
+    contact_angles: NDArray[np.float64]
+    """(6,) rad: each wheel's contact angle, the slope of the ground under it
+    (positive rising towards +x, the course's direction), NaN for a wheel that
+    touches nothing.  On rigid ground, for a wheel PyBullet has in contact, the
+    slope of the wheel centre's path (`Terrain.wheel_centre_path`) under its
+    centre: a disc's contact normal points at its centre, square to that path
+    (PyBullet's own contact normals wobble by about 2° on flat ground as its
+    cylinder rolls, an artefact of its collision shape).  On soil, the soil
+    surface's slope under the wheel, combined with any rigid contact's by
+    their normal forces."""
 
 
 def apply_soil_forces(link_states: Callable[..., Any], apply_force: Callable[..., Any],
@@ -158,6 +168,7 @@ class RoverSim:
         self.ground = ground
         self.terrain = terrain
         self.terrain_id = self._create_terrain(terrain)
+        self._centre_path_angles = self._path_angles(terrain)
         self.client.changeDynamics(self.terrain_id, -1, lateralFriction=ground.friction)
         self._load_rover()
         self.soil = self._soil_tracks(terrain)
@@ -201,14 +212,22 @@ class RoverSim:
             replaceHeightfieldIndex=self._terrain_shape,
         )
         self.terrain = terrain
+        self._centre_path_angles = self._path_angles(terrain)
         self.soil = self._soil_tracks(terrain)
+
+    def _path_angles(self, terrain: Terrain) -> list[tuple[NDArray, NDArray]]:
+        """Per side (0 left, 1 right): x (m) and the slope angle (rad) of a wheel centre's path."""
+        paths = []
+        for side in ("left", "right"):
+            x, z = terrain.wheel_centre_path(self.geometry.wheel_radius, side)
+            paths.append((x, np.arctan(np.gradient(z, x))))
+        return paths
 
     def _soil_tracks(self, terrain: Terrain) -> SoilTracks | None:
         if self.ground.soil is None:
             return None
-        sides = [0 if w.endswith("left") else 1 for w in WHEEL_ORDER]
         return SoilTracks(terrain, self.ground.soil, self.geometry.wheel_radius,
-                          self.geometry.wheel_width, sides)
+                          self.geometry.wheel_width, self._wheel_side)
 
     def set_ground(self, ground: Ground) -> None:
         """Put the course on a new ground, completely: the world is rebuilt and the rover settled.
@@ -243,6 +262,7 @@ class RoverSim:
         self._wheel_torque_limits = [g.max_wheel_torque] * len(WHEEL_ORDER)
         self._suspension = [self.joint_index[j] for j in g.suspension_joints]
         self._wheel_of_link = {link: k for k, link in enumerate(self._wheel_links)}
+        self._wheel_side = [0 if w.endswith("left") else 1 for w in WHEEL_ORDER]
         carriers = [g.joints[wheel_joint(w)].parent for w in WHEEL_ORDER]
         self._carrier_links = sorted({self.link_index[c] for c in carriers if c != g.base_link})
         self._carrier_of_wheel = [self._carrier_links.index(self.link_index[c])
@@ -360,17 +380,30 @@ class RoverSim:
         links = self._link_states(rover, self._state_links, computeForwardKinematics=True)
         centres = links[: len(self._wheel_links)]
         pitches = [_pitch(c[5]) for c in links[len(self._wheel_links) :]] + [_pitch(orientation)]
+        rotation = np.array(self._rotation_matrix(orientation)).reshape(3, 3)
         forces = np.zeros(len(WHEEL_ORDER))
-        if self.soil is not None:
-            forces += self.soil_readings["soil_normal_force"]
         for contact in self._contact_points(rover, self.terrain_id):
             wheel = self._wheel_of_link.get(contact[3])
             if wheel is not None:
                 forces[wheel] += contact[9]
+        angles = np.full(len(WHEEL_ORDER), np.nan)
+        for k, x in enumerate(centres[:len(WHEEL_ORDER)]):
+            if forces[k] > 0.0:
+                path_x, path_angle = self._centre_path_angles[self._wheel_side[k]]
+                angles[k] = np.interp(x[4][0], path_x, path_angle)
+        if self.soil is not None:  # the soil's normal and the rigid one, weighted by their loads
+            loads = self.soil_readings["soil_normal_force"]
+            for k, load in enumerate(loads):
+                if load > 0.0:
+                    soil = self.soil.surface_angle(k, centres[k][4][0])
+                    rigid = 0.0 if np.isnan(angles[k]) else angles[k]
+                    angles[k] = math.atan2(load * math.sin(soil) + forces[k] * math.sin(rigid),
+                                           load * math.cos(soil) + forces[k] * math.cos(rigid))
+            forces += loads
         return RoverState(
             base_position=np.array(position),
             base_orientation=np.array(orientation),
-            rotation=np.array(self._rotation_matrix(orientation)).reshape(3, 3),
+            rotation=rotation,
             base_linear_velocity=np.array(linear),
             base_angular_velocity=np.array(angular),
             suspension_angles=np.array([s[0] for s in suspension]),
@@ -379,6 +412,7 @@ class RoverSim:
             wheel_centres=np.array([s[4] for s in centres]),
             carrier_pitch=np.array([pitches[k] for k in self._carrier_of_wheel]),
             contact_forces=forces,
+            contact_angles=angles,
         )
 
     def render_side_view(

@@ -104,6 +104,22 @@ class SoilTracks:
         i = int(u)
         return row[i] + (u - i) * (row[i + 1] - row[i])
 
+    def _slope(self, row: list[float], x: float, heading_x: float) -> float:
+        """The soil surface's slope under a wheel centre at ``x`` m, along the heading.
+
+        The surface's line under the wheel passes through the surface under the
+        centre, sloped as the surface is half a radius behind and ahead;
+        ``heading_x`` is the heading's x component (its sign: forwards or back).
+        """
+        r = self.radius
+        rise = self._height(row, x + 0.5 * r) - self._height(row, x - 0.5 * r)
+        return rise * math.copysign(1.0, heading_x) / r
+
+    def surface_angle(self, wheel: int, x: float) -> float:
+        """The soil surface's slope angle under ``wheel`` (`WHEEL_ORDER` index) at ``x`` m,
+        rad, positive rising towards +x (the courses' forward direction)."""
+        return math.atan(self._slope(self.surface[self.sides[wheel]], x, 1.0))
+
     def contact(self, wheels: list[tuple]) -> SoilContact:
         """The soil's forces on the wheels now, and the ruts they leave.
 
@@ -115,6 +131,7 @@ class SoilTracks:
         """
         r, table, soil = self.radius, self.table, self.soil
         out = SoilContact([], [], [], [], [], [])
+        height = self._height
         for k, ((cx, cy, cz), (qx, qy, qz, qw), v, w) in enumerate(wheels):
             side = self.sides[k]
             # the spin axis, and the heading in the horizontal plane: axle × up
@@ -122,12 +139,8 @@ class SoilTracks:
             az = 2 * (qy * qz + qx * qw)
             norm = math.hypot(ax, ay) or 1e-12
             fx, fy = ay / norm, -ax / norm
-            # the soil surface's line under the wheel: through the surface under the
-            # centre, sloped as the surface is half a radius behind and ahead
             row = self.surface[side]
-            height = self._height
-            rise = height(row, cx + 0.5 * r) - height(row, cx - 0.5 * r)
-            slope = rise * math.copysign(1.0, fx) / r  # along the heading
+            slope = self._slope(row, cx, fx)
             cos_a = 1.0 / math.sqrt(1.0 + slope * slope)
             sin_a = slope * cos_a
             tx, ty, tz = cos_a * fx, cos_a * fy, sin_a  # tangent, along the heading

@@ -92,34 +92,40 @@ class PlanarKinematics:
     def __init__(self, geometry: RoverGeometry) -> None:
         self.geometry = geometry
         index = {name: k for k, name in enumerate(geometry.suspension_joints)}
-        self._rolling: set[tuple[str, str]] = set()  # wheels below a joint about ±x
         # chain[side][position]: list of (origin x, origin z, joint index or -1, axis sign)
         self._chains: dict[str, dict[str, list[tuple[float, float, int, float]]]] = {}
+        # the wheels below a joint about ±x (the CRAB's rolling bogie), with their 3-D chains:
+        # (origin x, y, z, joint index or -1, about x?, axis sign)
+        self._rolling: dict[tuple[str, str], list[tuple[float, float, float, int, bool, float]]]
+        self._rolling = {}
         for side in SIDES:
             self._chains[side] = {}
             for position in WHEEL_POSITIONS:
-                links = []
+                links, links_3d, rolling = [], [], False
                 for joint in geometry.chain(wheel_link(f"{position}_{side}")):
                     if np.any(np.abs(joint.origin_rpy) > 1e-9):
                         raise ValueError(f"joint {joint.name!r} has a rotated origin")
                     moving = joint.type == "revolute"
-                    if moving and abs(abs(joint.axis[1]) - 1.0) > 1e-9:
+                    about_x = moving and abs(abs(joint.axis[1]) - 1.0) > 1e-9
+                    if about_x:
                         if abs(abs(joint.axis[0]) - 1.0) > 1e-9:
                             raise ValueError(f"joint {joint.name!r} turns about neither ±y nor ±x")
-                        self._rolling.add((side, position))
-                    links.append((float(joint.origin_xyz[0]), float(joint.origin_xyz[2]),
-                                  index[joint.name] if moving else -1,
-                                  float(np.sign(joint.axis[1]))))
+                        rolling = True
+                    ox, oy, oz = (float(v) for v in joint.origin_xyz)
+                    joint_index = index[joint.name] if moving else -1
+                    links.append((ox, oz, joint_index, float(np.sign(joint.axis[1]))))
+                    links_3d.append((ox, oy, oz, joint_index, about_x,
+                                     float(np.sign(joint.axis[0] if about_x else joint.axis[1]))))
                 self._chains[side][position] = links
+                if rolling:
+                    self._rolling[(side, position)] = links_3d
         self.links = {side: self._side_links(side) for side in SIDES}
 
     def wheel_centre(self, pitch: float, angles: Sequence[float], side: str, position: str) -> Vec2:
         """World-aligned (x, z) of a wheel centre relative to the body origin, m."""
-        if (side, position) in self._rolling:  # 3-D chain: the roll moves the wheel up or down
-            names = self.geometry.suspension_joints
-            centre = self.geometry.wheel_position(f"{position}_{side}", dict(zip(names, angles,
-                                                                                  strict=True)))
-            return rotate(float(centre[0]), float(centre[2]), pitch)
+        chain_3d = self._rolling.get((side, position))
+        if chain_3d is not None:  # 3-D chain: the roll moves the wheel up or down
+            return self._centre_3d(pitch, angles, chain_3d)
         x = z = 0.0
         angle = pitch
         for ox, oz, joint, sign in self._chains[side][position]:
@@ -129,6 +135,30 @@ class PlanarKinematics:
             if joint >= 0:
                 angle += sign * angles[joint]
         return x, z
+
+    @staticmethod
+    def _centre_3d(pitch: float, angles: Sequence[float],
+                   chain: list[tuple[float, float, float, int, bool, float]]) -> Vec2:
+        """`RoverGeometry.wheel_position` for a chain of joints about ±x and ±y, in plain
+        floats (the rotation's rows a, b, c), then turned by the pitch."""
+        x = y = z = 0.0
+        a0, a1, a2, b0, b1, b2, c0, c1, c2 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
+        for ox, oy, oz, joint, about_x, sign in chain:
+            x += a0 * ox + a1 * oy + a2 * oz
+            y += b0 * ox + b1 * oy + b2 * oz
+            z += c0 * ox + c1 * oy + c2 * oz
+            if joint >= 0:
+                q = sign * angles[joint]
+                cq, sq = math.cos(q), math.sin(q)
+                if about_x:  # R·Rx(q): columns 1 and 2 turn
+                    a1, a2 = a1 * cq + a2 * sq, a2 * cq - a1 * sq
+                    b1, b2 = b1 * cq + b2 * sq, b2 * cq - b1 * sq
+                    c1, c2 = c1 * cq + c2 * sq, c2 * cq - c1 * sq
+                else:  # R·Ry(q): columns 0 and 2 turn
+                    a0, a2 = a0 * cq - a2 * sq, a0 * sq + a2 * cq
+                    b0, b2 = b0 * cq - b2 * sq, b0 * sq + b2 * cq
+                    c0, c2 = c0 * cq - c2 * sq, c0 * sq + c2 * cq
+        return rotate(x, z, pitch)
 
     def wheel_centre_rate(self, pitch: float, pitch_rate: float, angles: Sequence[float],
                           angle_rates: Sequence[float], side: str, position: str

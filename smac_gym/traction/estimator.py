@@ -40,7 +40,7 @@ from numpy.typing import NDArray
 from smac_gym.rover.geometry import SIDES, WHEEL_ORDER, RoverGeometry
 from smac_gym.smac.kinematics import WHEEL_POSITIONS, PlanarKinematics
 
-#: Below this rim speed on every wheel of a side (m/s) the side is at rest: its
+#: Below this mean rim speed of a side's wheels (m/s) the side is at rest: its
 #: contact angles are not observable and the last estimate is held.
 REST_SPEED = 0.01
 #: Weight of the pull towards the prior body velocity (relative to the wheels'
@@ -50,6 +50,9 @@ PRIOR_WEIGHT = 1e-3
 #: the body's axis: where the wheels say nothing, the estimate relaxes to it in a
 #: few seconds at 20 Hz.
 AXIS_PULL = 0.05
+#: A wheel whose speed misses the fitted rigid motion by more than this share of the
+#: side's mean speed slips: the tick's readings are not used.
+SLIP_GATE = 0.3
 #: Gauss–Newton iterations per update.
 ITERATIONS = 8
 
@@ -108,31 +111,37 @@ class ContactAngleEstimator:
             # the carrier rolls the wheel forward, as the motor's positive turn does)
             rim = [self.radius * (motors[k] + c) for k, c in zip(wheels, carrier_rates,
                                                                   strict=True)]
-            if max(abs(s) for s in rim) < REST_SPEED:
+            speed = sum(rim) / 3.0
+            if abs(speed) < REST_SPEED:
                 continue  # at rest: nothing observable, the last estimate stands
             # the prior: the last estimate, drawn a little towards the body's axis at the
             # wheels' mean speed (what a rigid rover does on ground the suspension does not
             # feel: level or a uniform slope)
-            speed = sum(rim) / 3.0
             axis = (speed * math.cos(pitch), -speed * math.sin(pitch))
             last = self._velocity[side]
             prior = axis if last is None else (last[0] + AXIS_PULL * (axis[0] - last[0]),
                                                last[1] + AXIS_PULL * (axis[1] - last[1]))
-            vx, vz = self._solve(centre_rates, rim, prior)
-            self._velocity[side] = (vx, vz)
-            for k, (px, pz), s in zip(wheels, centre_rates, rim, strict=True):
-                direction = -1.0 if s < 0.0 else 1.0  # reversing: the tangent points backwards
-                self.contact_angles[k] = math.atan2(direction * (vz + pz), direction * (vx + px))
+            solution = self._solve(centre_rates, rim, prior)
+            if solution is None:
+                continue  # the wheels slip: no rigid motion fits them, the last estimate stands
+            vx, vz = self._velocity[side] = solution
+            direction = -1.0 if speed < 0.0 else 1.0  # reversing: the tangents point backwards
+            for k, (px, pz) in zip(wheels, centre_rates, strict=True):
+                along, up = direction * (vx + px), direction * (vz + pz)
+                if along > 0.0:  # a centre moving against its wheels' travel: not a ground angle
+                    self.contact_angles[k] = math.atan2(up, along)
         return self.contact_angles
 
     @staticmethod
     def _solve(centre_rates: list[tuple[float, float]], rim: list[float],
-               prior: tuple[float, float]) -> tuple[float, float]:
+               prior: tuple[float, float]) -> tuple[float, float] | None:
         """The body velocity v with |v + ṗ_i| closest to |rim_i|, pulled towards ``prior``.
 
         Gauss–Newton on the 2×2 normal equations, in plain floats, its steps no
-        longer than the fastest wheel's speed; a solution beyond three times that
-        (slip breaks the model's premise) is dropped for the prior.
+        longer than the fastest wheel's speed.  ``None`` where no-slip rolling
+        does not explain the wheels (slip breaks the model's premise): a wheel's
+        residual beyond `SLIP_GATE` of the side's mean speed; a solution beyond
+        three times the fastest wheel's speed is dropped for the prior.
         """
         vx, vz = prior
         weight = PRIOR_WEIGHT
@@ -164,4 +173,8 @@ class ContactAngleEstimator:
                 break
         if not math.hypot(vx, vz) <= 3.0 * reach:  # lost (or NaN): keep the prior
             return prior
+        gate = SLIP_GATE * abs(sum(rim)) / 3.0
+        for (px, pz), s in zip(centre_rates, rim, strict=True):
+            if abs(math.hypot(vx + px, vz + pz) - abs(s)) > gate:
+                return None
         return vx, vz

@@ -77,3 +77,31 @@ def test_level_ground_with_a_still_suspension_reads_level():
         estimate = estimator.update(0.0, 0.0, np.zeros(joints), np.zeros(joints),
                                     np.full(6, speed))
     np.testing.assert_allclose(estimate, 0.0, atol=1e-9)
+
+
+def test_a_slipping_wheel_leaves_the_estimate_as_it_was():
+    geometry = RoverGeometry.from_urdf(urdf_path("rocker_bogie"))
+    kinematics, estimator = PlanarKinematics(geometry), ContactAngleEstimator(geometry)
+    joints = len(geometry.suspension_joints)
+    readings, _ = truth(kinematics, 1.0, joints)
+    before = estimator.update(*readings).copy()
+    pitch, pitch_rate, angles, rates, motors = truth(kinematics, 1.05, joints)[0]
+    spinning = motors.copy()
+    spinning[WHEEL_ORDER.index("front_left")] *= 3.0  # no rigid motion rolls it that fast
+    after = estimator.update(pitch, pitch_rate, angles, rates, spinning)
+    left = [WHEEL_ORDER.index(f"{p}_left") for p in WHEEL_POSITIONS]
+    np.testing.assert_array_equal(after[left], before[left])
+
+
+def test_reversing_reads_the_same_ground():
+    geometry = RoverGeometry.from_urdf(urdf_path("rocker_bogie"))
+    kinematics = PlanarKinematics(geometry)
+    joints = len(geometry.suspension_joints)
+    readings, expected = truth(kinematics, 2.0, joints)
+    pitch, pitch_rate, angles, rates, motors = readings
+    forwards = ContactAngleEstimator(geometry).update(*readings)
+    # the same instant run backwards: every rate and wheel speed negated
+    backwards = ContactAngleEstimator(geometry).update(pitch, -pitch_rate, angles, -rates,
+                                                      -motors)
+    np.testing.assert_allclose(backwards, forwards, atol=1e-9)
+    assert math.degrees(np.max(np.abs(forwards - expected))) < 1.0

@@ -2,7 +2,8 @@
 
 `run_episode` plays one seeded episode with any `smac_gym.policies.Policy` and
 returns its metrics (`smac_gym.evaluation.metrics`); SMAC's terrain and
-localization errors are added for `SMACPolicy`.  Every episode depends only on
+localization errors are added for `SMACPolicy`, the contact-angle error for
+`ContactAnglePolicy`.  Every episode depends only on
 its (policy, course, seed).
 """
 
@@ -18,6 +19,7 @@ from numpy.typing import NDArray
 from smac_gym.evaluation import metrics
 from smac_gym.policies.base import Policy
 from smac_gym.policies.classical import OracleSpeedPolicy, SMACPolicy
+from smac_gym.policies.traction import ContactAnglePolicy
 from smac_gym.rover.geometry import SIDES, WHEEL_ORDER
 
 #: Belief snapshots kept per traced episode.
@@ -82,13 +84,17 @@ def run_episode(
     fronts = [info["wheel_centres"][WHEEL_ORDER.index(f"front_{s}"), 0] for s in SIDES]
     middles = [WHEEL_ORDER.index(f"middle_{s}") for s in SIDES]
     estimating = isinstance(policy, SMACPolicy)
+    contact_angles = isinstance(policy, ContactAnglePolicy)
     oracle = OracleSpeedPolicy(env) if trace is not None else None
-    infos, location_errors, total = [], [], 0.0
+    infos, location_errors, angle_errors, total = [], [], [], 0.0
     while True:
         action, _ = policy.predict(observation, episode_start=not infos, deterministic=True)
-        if estimating:  # the estimate from this observation vs the truth when it was taken
+        # the estimates from this observation vs the truth when it was taken
+        if estimating:
             location_errors += [policy.position_estimate(s) - info["wheel_centres"][k, 0]
                                 for s, k in zip(SIDES, middles, strict=True)]
+        if contact_angles:
+            angle_errors.append(policy.contact_angles - info["contact_angle"])
         if trace is not None and oracle is not None:
             _record(trace, policy, oracle, observation, info, len(infos), np.asarray(action))
         observation, reward, terminated, truncated, info = env.step(action)
@@ -107,7 +113,11 @@ def run_episode(
         "peak_normal_force": metrics.peak_normal_force(infos),
         "terrain_rmse_cm": nan,
         "localization_rmse_cm": nan,
+        "contact_angle_rmse_deg": nan,
     }
+    if contact_angles:
+        result["contact_angle_rmse_deg"] = float(np.degrees(metrics.rmse(
+            metrics.finite(np.concatenate(angle_errors)))))
     if estimating:
         radius = rover.geometry.wheel_radius
         paths = [rover.terrain.wheel_centre_path(radius, s) for s in SIDES]

@@ -10,6 +10,9 @@ Definitions (per episode):
   (from its start position to the end of the profile), both sides pooled, m;
 * localization RMSE: the middle wheels' estimated x against the true one, over
   every step, both sides pooled, m;
+* contact-angle RMSE: the contact angles the contact-angle controller used
+  against the true ones (``info["contact_angle"]``) at each observation, every
+  wheel in contact, pooled, rad;
 * time to goal: simulated seconds until the goal line (successful episodes);
 * peak wheel torque and peak normal force: the largest |τ| (N·m, mean over a
   control step) and contact normal force (N) of any wheel: damage proxies.
@@ -21,7 +24,7 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 
 def slip_per_meter(infos: Sequence[dict[str, Any]], dt: float) -> float:
@@ -74,6 +77,12 @@ def rmse(errors: Sequence[float]) -> float:
     """Root mean square of a sequence of errors."""
     values = np.asarray(errors, dtype=np.float64)
     return float(np.sqrt(np.mean(values**2))) if len(values) else float("nan")
+
+
+def finite(values: ArrayLike) -> NDArray[np.float64]:
+    """The finite entries of ``values``, flattened (NaN marks a quantity that did not exist)."""
+    values = np.asarray(values, dtype=np.float64).ravel()
+    return values[np.isfinite(values)]
 
 
 def ci95(values: Sequence[float]) -> float:

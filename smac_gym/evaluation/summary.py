@@ -29,7 +29,10 @@ PAPER_SUITE: tuple[tuple[str, str], ...] = (
 )
 #: Per-episode metrics, in table order.
 METRICS = ("success_rate", "slip_per_meter", "energy_per_meter", "time_to_goal", "mean_reward",
-           "peak_wheel_torque", "peak_normal_force", "terrain_rmse_cm", "localization_rmse_cm")
+           "peak_wheel_torque", "peak_normal_force", "terrain_rmse_cm", "localization_rmse_cm",
+           "contact_angle_rmse_deg")
+#: Metrics of one estimator: a table shows their column only if some row has them.
+ESTIMATE_METRICS = ("contact_angle_rmse_deg",)
 
 
 def _mean(values: list[float]) -> float | None:
@@ -71,11 +74,15 @@ def evaluate(
 
 
 def format_table(rows: list[dict[str, Any]]) -> str:
-    """The rows as a Markdown table, mean ± 95 % CI ("—" where a metric does not apply)."""
+    """The rows as a Markdown table, mean ± 95 % CI ("—" where a metric does not apply;
+    the contact-angle RMSE's column only where some row has it)."""
     columns = [("slip_per_meter", "slip per m", 3), ("energy_per_meter", "energy per m (J)", 1),
                ("time_to_goal", "time to goal (s)", 1), ("mean_reward", "return", 1),
                ("terrain_rmse_cm", "terrain RMSE (cm)", 2),
-               ("localization_rmse_cm", "localization RMSE (cm)", 2)]
+               ("localization_rmse_cm", "localization RMSE (cm)", 2),
+               ("contact_angle_rmse_deg", "contact-angle RMSE (°)", 2)]
+    columns = [c for c in columns if c[0] not in ESTIMATE_METRICS
+               or any(row.get(c[0]) is not None for row in rows)]
     rovers = len({row["rover"] for row in rows}) > 1
     header = ("| rover " if rovers else "") + "| policy | terrain | friction | success | " + \
         " | ".join(c[1] for c in columns)

@@ -3,6 +3,9 @@
 - `UniformSpeedPolicy`: every wheel at the target speed, blind to the terrain;
 - `SMACPolicy`: the SMAC estimator and controller, from the observation alone;
 - `OracleSpeedPolicy`: SMAC's controller fed the true terrain and wheel positions;
+- `ContactAnglePolicy`: contact-angle traction control (Iagnemma & Dubowsky),
+  from the observation alone; `ContactAngleOraclePolicy`: its controller fed
+  the simulator's true contact angles;
 - `LearnedPolicy`: a model trained by ``agents/train.py`` (loading one needs the
   ``rl`` extra);
 - `make_policy`: any of them by name.
@@ -12,9 +15,12 @@ from smac_gym.policies.base import Policy
 from smac_gym.policies.classical import OracleSpeedPolicy, SMACPolicy, UniformSpeedPolicy
 from smac_gym.policies.learned import LearnedPolicy
 from smac_gym.policies.registry import LEARNED, POLICIES, make_policy
+from smac_gym.policies.traction import ContactAngleOraclePolicy, ContactAnglePolicy
 
 __all__ = [
     "LEARNED",
+    "ContactAngleOraclePolicy",
+    "ContactAnglePolicy",
     "POLICIES",
     "LearnedPolicy",
     "OracleSpeedPolicy",

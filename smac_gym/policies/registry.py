@@ -10,9 +10,12 @@ import gymnasium as gym
 from smac_gym.policies.base import Policy
 from smac_gym.policies.classical import OracleSpeedPolicy, SMACPolicy, UniformSpeedPolicy
 from smac_gym.policies.learned import ALGOS, LearnedPolicy, load_config
+from smac_gym.policies.traction import ContactAngleOraclePolicy, ContactAnglePolicy
 
-#: The classical policies by name.
-POLICIES = {"uniform": UniformSpeedPolicy, "smac": SMACPolicy, "oracle": OracleSpeedPolicy}
+#: The classical policies by name: uniform speed, SMAC and its oracle, contact-angle
+#: traction control and its oracle.
+POLICIES = {"uniform": UniformSpeedPolicy, "smac": SMACPolicy, "oracle": OracleSpeedPolicy,
+            "contact_angle": ContactAnglePolicy, "contact_angle_oracle": ContactAngleOraclePolicy}
 #: Learned policies, a model folder written by ``agents/train.py``:
 #: ``ppo`` commands speeds itself (in practice corrections to uniform speed),
 #: ``smac+ppo`` corrects SMAC's (see `learned_name`).

@@ -5,7 +5,9 @@ the suspension angles (their rates by differences between ticks) and the wheel
 encoders' speeds; `smac_gym.traction.estimator` turns them into each wheel's
 contact angle, low-passed (`SMOOTHING`), and `smac_gym.traction.controller`
 into wheel speeds that let the wheels of each side move as the rigid
-suspension allows at the nominal speed.
+suspension allows at the nominal speed.  `ContactAngleOraclePolicy` runs the
+same controller on the simulator's true contact angles (from its contact
+points), pitch and suspension angles: the approach's upper bound.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from numpy.typing import NDArray
 
 from smac_gym.policies.base import check_raw_observation, single_observation, starts_episode
 from smac_gym.rover.geometry import SIDES, WHEEL_ORDER
+from smac_gym.smac.kinematics import PlanarKinematics
 from smac_gym.traction.controller import side_wheel_speeds
 from smac_gym.traction.estimator import ContactAngleEstimator
 
@@ -27,7 +30,47 @@ from smac_gym.traction.estimator import ContactAngleEstimator
 SMOOTHING = 0.5
 
 
-class ContactAnglePolicy:
+class _ContactAngleControl:
+    """Shared part of the estimated and the true contact-angle policies: the controller.
+
+    Args:
+        env: the environment (or a wrapper that leaves observations alone).
+        speed: nominal forward speed, m/s (default: the environment's target speed).
+        deadband: rad/s; each wheel's deviation from the nominal speed shrinks by this much.
+    """
+
+    def __init__(self, env: gym.Env, speed: float | None, deadband: float) -> None:
+        check_raw_observation(env, type(self).__name__)
+        self.rover = rover = env.unwrapped
+        self.speed = rover.target_speed if speed is None else speed  # type: ignore[attr-defined]
+        self.deadband = deadband
+        self.kinematics = PlanarKinematics(rover.geometry)  # type: ignore[attr-defined]
+        self._shape = rover.observation_space.shape  # type: ignore[attr-defined]
+        self._index = {side: [WHEEL_ORDER.index(f"{p}_{side}") for p in ("front", "middle", "rear")]
+                       for side in SIDES}
+        #: (6,) rad, in `WHEEL_ORDER`: the contact angles the controller used last.
+        self.contact_angles = np.zeros(len(WHEEL_ORDER))
+        self.last_command = np.zeros(len(WHEEL_ORDER))
+
+    def _action(self, pitch: float, angles: NDArray[np.float64]) -> NDArray[np.float32]:
+        """The action that moves each side's wheels as the suspension allows over
+        `contact_angles`, at body ``pitch`` (rad) and suspension ``angles`` (rad)."""
+        radius = self.rover.geometry.wheel_radius  # type: ignore[attr-defined]
+        omega = np.zeros(len(WHEEL_ORDER))
+        for side in SIDES:
+            index = self._index[side]
+            rims, carriers = side_wheel_speeds(self.kinematics, pitch, angles,
+                                               self.contact_angles[index], side, self.speed)
+            omega[index] = np.array(rims) / radius - np.array(carriers)
+        nominal = self.speed / radius
+        deviation = omega - nominal
+        omega = nominal + np.sign(deviation) * np.maximum(np.abs(deviation) - self.deadband, 0.0)
+        limit = self.rover.max_wheel_speed  # type: ignore[attr-defined]
+        self.last_command = np.clip(omega, -limit, limit)
+        return (self.last_command / limit).astype(np.float32)
+
+
+class ContactAnglePolicy(_ContactAngleControl):
     """Iagnemma & Dubowsky's contact-angle traction control, from the observation alone.
 
     Args:
@@ -38,23 +81,14 @@ class ContactAnglePolicy:
     """
 
     def __init__(self, env: gym.Env, speed: float | None = None, deadband: float = 0.05) -> None:
-        check_raw_observation(env, "ContactAnglePolicy")
-        self.rover = rover = env.unwrapped
-        self.speed = rover.target_speed if speed is None else speed  # type: ignore[attr-defined]
-        self.deadband = deadband
+        super().__init__(env, speed, deadband)
+        rover = self.rover
         self.estimator = ContactAngleEstimator(rover.geometry)  # type: ignore[attr-defined]
-        self.kinematics = self.estimator.kinematics
         slices = rover.obs_slices  # type: ignore[attr-defined]
         self._pitch, self._gyro = slices["imu_pitch"], slices["imu_angular_velocity"]
         self._angles = [slices[name] for name in rover.suspension_names]  # type: ignore[attr-defined]
         self._speeds = slices["wheel_speed"]
-        self._shape = rover.observation_space.shape  # type: ignore[attr-defined]
-        self._index = {side: [WHEEL_ORDER.index(f"{p}_{side}") for p in ("front", "middle", "rear")]
-                       for side in SIDES}
         self._last_angles: NDArray[np.float64] | None = None
-        #: (6,) rad: the contact angles the controller uses (the low-passed estimate).
-        self.contact_angles = np.zeros(len(WHEEL_ORDER))
-        self.last_command = np.zeros(len(WHEEL_ORDER))
 
     def predict(
         self,
@@ -67,8 +101,7 @@ class ContactAnglePolicy:
         observation = single_observation(observation, self._shape).astype(np.float64)
         angles = np.array([float(observation[s][0]) for s in self._angles])
         if starts_episode(episode_start) or self._last_angles is None:
-            self.estimator.reset()
-            self.contact_angles[:] = 0.0
+            self.reset()
             self._last_angles = angles
         rates = (angles - self._last_angles) / self.rover.dt  # type: ignore[attr-defined]
         self._last_angles = angles
@@ -77,17 +110,43 @@ class ContactAnglePolicy:
         estimate = self.estimator.update(pitch, pitch_rate, angles, rates,
                                          observation[self._speeds])
         self.contact_angles += SMOOTHING * (estimate - self.contact_angles)
-        contact = self.contact_angles
-        radius = self.rover.geometry.wheel_radius  # type: ignore[attr-defined]
-        omega = np.zeros(len(WHEEL_ORDER))
-        for side in SIDES:
-            index = self._index[side]
-            rims, carriers = side_wheel_speeds(self.kinematics, pitch, angles, contact[index],
-                                               side, self.speed)
-            omega[index] = np.array(rims) / radius - np.array(carriers)
-        nominal = self.speed / radius
-        deviation = omega - nominal
-        omega = nominal + np.sign(deviation) * np.maximum(np.abs(deviation) - self.deadband, 0.0)
-        limit = self.rover.max_wheel_speed  # type: ignore[attr-defined]
-        self.last_command = np.clip(omega, -limit, limit)
-        return (self.last_command / limit).astype(np.float32), state
+        return self._action(pitch, angles), state
+
+    def reset(self) -> None:
+        """Forget the estimate (level ground), as at power-up; the next call starts afresh."""
+        self.estimator.reset()
+        self.contact_angles[:] = 0.0
+        self._last_angles = None
+
+
+class ContactAngleOraclePolicy(_ContactAngleControl):
+    """The contact-angle controller fed the truth: the simulator's contact angles (from
+    its contact points), body pitch and suspension angles.  A wheel in the air keeps
+    its last angle.  The upper bound of what contact angles buy with this controller.
+
+    Args:
+        env: the environment (or a wrapper of it).
+        speed: nominal forward speed, m/s (default: the environment's target speed).
+        deadband: rad/s, as `ContactAnglePolicy`'s.
+    """
+
+    def __init__(self, env: gym.Env, speed: float | None = None, deadband: float = 0.05) -> None:
+        super().__init__(env, speed, deadband)
+
+    def predict(
+        self,
+        observation: NDArray[np.float32],
+        state: Any = None,
+        episode_start: NDArray[np.bool_] | bool | None = None,
+        deterministic: bool = False,
+    ) -> tuple[NDArray[np.float32], Any]:
+        """The controller's action from the true contact angles and suspension state."""
+        single_observation(observation, self._shape)
+        if starts_episode(episode_start):
+            self.contact_angles[:] = 0.0
+        truth = self.rover.sim.state()  # type: ignore[attr-defined]
+        touching = np.isfinite(truth.contact_angles)
+        self.contact_angles[touching] = truth.contact_angles[touching]
+        forward = truth.rotation[:, 0]
+        pitch = float(np.arctan2(-forward[2], np.hypot(forward[0], forward[1])))
+        return self._action(pitch, truth.suspension_angles), state

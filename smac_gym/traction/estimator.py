@@ -51,7 +51,7 @@ PRIOR_WEIGHT = 1e-3
 #: few seconds at 20 Hz.
 AXIS_PULL = 0.05
 #: A wheel whose speed misses the fitted rigid motion by more than this share of the
-#: side's mean speed slips: the tick's readings are not used.
+#: side's mean speed slips: the tick's wheel speeds are not used (the prior stands in).
 SLIP_GATE = 0.3
 #: Gauss–Newton iterations per update.
 ITERATIONS = 8
@@ -121,10 +121,14 @@ class ContactAngleEstimator:
             last = self._velocity[side]
             prior = axis if last is None else (last[0] + AXIS_PULL * (axis[0] - last[0]),
                                                last[1] + AXIS_PULL * (axis[1] - last[1]))
-            solution = self._solve(centre_rates, rim, prior)
-            if solution is None:
-                continue  # the wheels slip: no rigid motion fits them, the last estimate stands
-            vx, vz = self._velocity[side] = solution
+            # where the wheels slip (no rigid motion fits them), the prior: the estimate
+            # relaxes towards the body's axis instead of holding a value slip may have spoilt
+            vx, vz = self._solve(centre_rates, rim, prior) or prior
+            if vx * axis[0] + vz * axis[1] <= 0.0:
+                # the body moving against its wheels: the mirror solution of the singular
+                # case, a trap the weak prior cannot pull it out of; restart from the axis
+                vx, vz = axis
+            self._velocity[side] = (vx, vz)
             direction = -1.0 if speed < 0.0 else 1.0  # reversing: the tangents point backwards
             for k, (px, pz) in zip(wheels, centre_rates, strict=True):
                 along, up = direction * (vx + px), direction * (vz + pz)

@@ -79,18 +79,19 @@ def test_level_ground_with_a_still_suspension_reads_level():
     np.testing.assert_allclose(estimate, 0.0, atol=1e-9)
 
 
-def test_a_slipping_wheel_leaves_the_estimate_as_it_was():
+def test_a_slipping_wheels_speed_does_not_spoil_the_estimate():
     geometry = RoverGeometry.from_urdf(urdf_path("rocker_bogie"))
     kinematics, estimator = PlanarKinematics(geometry), ContactAngleEstimator(geometry)
     joints = len(geometry.suspension_joints)
-    readings, _ = truth(kinematics, 1.0, joints)
-    before = estimator.update(*readings).copy()
-    pitch, pitch_rate, angles, rates, motors = truth(kinematics, 1.05, joints)[0]
-    spinning = motors.copy()
-    spinning[WHEEL_ORDER.index("front_left")] *= 3.0  # no rigid motion rolls it that fast
-    after = estimator.update(pitch, pitch_rate, angles, rates, spinning)
     left = [WHEEL_ORDER.index(f"{p}_left") for p in WHEEL_POSITIONS]
-    np.testing.assert_array_equal(after[left], before[left])
+    for t in np.arange(0.0, 1.0, 0.05):
+        estimator.update(*truth(kinematics, t, joints)[0])
+    (pitch, pitch_rate, angles, rates, motors), expected = truth(kinematics, 1.0, joints)
+    motors[WHEEL_ORDER.index("front_left")] *= 3.0  # no rigid motion rolls it that fast
+    estimate = estimator.update(pitch, pitch_rate, angles, rates, motors)
+    # the wheel speeds are set aside for the last body velocity, the suspension's rates
+    # still used: within 2 degrees (fitting the slipping wheel put them 16-22 degrees off)
+    assert math.degrees(np.max(np.abs(estimate[left] - expected[left]))) < 2.5
 
 
 def test_reversing_reads_the_same_ground():

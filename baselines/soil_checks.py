@@ -80,9 +80,12 @@ def episode(env: gym.Env, seed: int, terrain: Terrain) -> dict[str, Any]:
 
 
 def finite(infos: list[dict[str, Any]]) -> bool:
-    """Whether every numeric figure of every step's info is finite."""
+    """Whether every numeric figure of every step's info is finite (the contact angle of a
+    wheel in the air is NaN by definition)."""
     for info in infos:
-        for value in info.values():
+        for key, value in info.items():
+            if key == "contact_angle":
+                continue
             if isinstance(value, np.ndarray | float) and not np.all(np.isfinite(value)):
                 return False
     return True

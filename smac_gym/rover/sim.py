@@ -215,12 +215,14 @@ class RoverSim:
         self._centre_path_angles = self._path_angles(terrain)
         self.soil = self._soil_tracks(terrain)
 
-    def _path_angles(self, terrain: Terrain) -> list[tuple[NDArray, NDArray]]:
-        """Per side (0 left, 1 right): x (m) and the slope angle (rad) of a wheel centre's path."""
+    def _path_angles(self, terrain: Terrain) -> list[list[float]]:
+        """Per side (0 left, 1 right), the slope angle (rad) of a wheel centre's path on its
+        uniform grid (`_path_grid`: first x, spacing, last index), as plain floats."""
         paths = []
         for side in ("left", "right"):
             x, z = terrain.wheel_centre_path(self.geometry.wheel_radius, side)
-            paths.append((x, np.arctan(np.gradient(z, x))))
+            paths.append(np.arctan(np.gradient(z, x)).tolist())
+        self._path_grid = (float(x[0]), float(x[1] - x[0]), float(len(x) - 1))
         return paths
 
     def _soil_tracks(self, terrain: Terrain) -> SoilTracks | None:
@@ -387,10 +389,13 @@ class RoverSim:
             if wheel is not None:
                 forces[wheel] += contact[9]
         angles = np.full(len(WHEEL_ORDER), np.nan)
-        for k, x in enumerate(centres[:len(WHEEL_ORDER)]):
-            if forces[k] > 0.0:
-                path_x, path_angle = self._centre_path_angles[self._wheel_side[k]]
-                angles[k] = np.interp(x[4][0], path_x, path_angle)
+        start, spacing, last = self._path_grid
+        for k, link in enumerate(centres):
+            if forces[k] > 0.0:  # the path's angle, linearly interpolated on its uniform grid
+                u = min(max((link[4][0] - start) / spacing, 0.0), last)
+                i = min(int(u), int(last) - 1)
+                row = self._centre_path_angles[self._wheel_side[k]]
+                angles[k] = row[i] + (u - i) * (row[i + 1] - row[i])
         if self.soil is not None:  # the soil's normal and the rigid one, weighted by their loads
             loads = self.soil_readings["soil_normal_force"]
             for k, load in enumerate(loads):

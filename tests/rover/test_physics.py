@@ -43,9 +43,12 @@ def _random_action_episodes(make_env, episodes, max_steps):
         for _ in range(max_steps):
             obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
             assert np.all(np.isfinite(obs)) and np.isfinite(reward)
-            for value in info.values():
-                if isinstance(value, np.ndarray):
-                    assert np.all(np.isfinite(value))
+            for key, value in info.items():
+                if isinstance(value, np.ndarray) and key != "contact_angle":
+                    assert np.all(np.isfinite(value)), key
+            # NaN marks a wheel in the air, and only that
+            touching = info["contact_normal_force"] > 0.0
+            assert np.array_equal(np.isfinite(info["contact_angle"]), touching)
             x, _, z = info["base_position"]
             ground = max(rover.terrain.height(x, "left"), rover.terrain.height(x, "right"))
             highest = max(highest, z - ground)

@@ -15,6 +15,11 @@ ratios, machines are noisy):
   kinematics, localization, profiling) per control tick over a traverse of the
   ``step`` course, and ``smac_share_of_env_step`` (target ≤ 100 µs and ≤ 5 %);
   ``smac_control_us``: the wheel-speed controller that follows it (both sides);
+* ``contact_angle_update_us``: median time of one contact-angle estimator update
+  (both sides) per control tick over traverses of the ``step`` course (target
+  ≤ 50 µs), ``contact_angle_control_us`` the rest of `ContactAnglePolicy`'s
+  tick (its controller); ``crab_contact_angle_update_us`` the same update on
+  the CRAB, whose rolling rear bogie needs 3-D kinematics (target ≤ 50 µs);
 * ``sand_env_steps_per_s``, ``sand_over_rigid_env_step`` and
   ``sand_real_time_factor``: ``env.step`` on the ``hill`` course on sand (the
   soil model at every physics step), blocks alternating with the same step on
@@ -44,7 +49,7 @@ import gymnasium as gym
 import numpy as np
 
 import smac_gym  # noqa: F401  (registers the environments)
-from smac_gym.policies import SMACPolicy, UniformSpeedPolicy
+from smac_gym.policies import ContactAnglePolicy, SMACPolicy, UniformSpeedPolicy
 from smac_gym.rover.assets import urdf_path
 from smac_gym.rover.geometry import RoverGeometry
 from smac_gym.rover.ground import Ground
@@ -136,6 +141,35 @@ def _time_smac(env: gym.Env, episodes: int = 3) -> tuple[float, float]:
     return 1e6 * statistics.median(updates), 1e6 * statistics.median(controls)
 
 
+def _time_contact_angles(env_id: str, episodes: int = 3) -> tuple[float, float]:
+    """Median µs of the contact-angle estimator's update and of the rest of
+    `ContactAnglePolicy.predict` (its controller), timed inside traverses of the step."""
+    env = gym.make(env_id, terrain="step")
+    policy = ContactAnglePolicy(env)
+    estimator_update = policy.estimator.update
+    updates, predicts = [], []
+
+    def timed_update(*args: Any) -> Any:
+        start = time.perf_counter()
+        estimate = estimator_update(*args)
+        updates.append(time.perf_counter() - start)
+        return estimate
+
+    policy.estimator.update = timed_update  # type: ignore[method-assign]
+    for seed in range(episodes):
+        observation, _ = env.reset(seed=seed)
+        while True:
+            start = time.perf_counter()
+            action, _ = policy.predict(observation)
+            predicts.append(time.perf_counter() - start)
+            observation, _, terminated, truncated, _ = env.step(action)
+            if terminated or truncated:
+                break
+    env.close()
+    update = statistics.median(updates)
+    return 1e6 * update, 1e6 * (statistics.median(predicts) - update)
+
+
 def run(blocks: int = 2000, resets: int = 200) -> dict[str, Any]:
     """Measure the environment on the ``step`` course; returns the figures."""
     env = gym.make("smac_gym/RockerBogie-v0", terrain="step")
@@ -143,6 +177,8 @@ def run(blocks: int = 2000, resets: int = 200) -> dict[str, Any]:
     _time_steps(env, blocks=100)  # warm up
     env_step, physics_step = _time_steps(env, blocks)
     smac_update, smac_control = _time_smac(env)
+    contact_update, contact_control = _time_contact_angles("smac_gym/RockerBogie-v0")
+    crab_contact_update, _ = _time_contact_angles("smac_gym/Crab-v0")
     # on the hill, which the rover crosses on both grounds (on sand the step is a
     # rigid ledge it stays stuck at)
     rigid = gym.make("smac_gym/RockerBogie-v0", terrain="hill")
@@ -162,6 +198,9 @@ def run(blocks: int = 2000, resets: int = 200) -> dict[str, Any]:
         "smac_update_us": round(smac_update, 1),
         "smac_share_of_env_step": round(smac_update * 1e-6 / env_step, 4),
         "smac_control_us": round(smac_control, 1),
+        "contact_angle_update_us": round(contact_update, 1),
+        "contact_angle_control_us": round(contact_control, 1),
+        "crab_contact_angle_update_us": round(crab_contact_update, 1),
         "sand_env_steps_per_s": round(1.0 / sand_step, 1),
         "sand_over_rigid_env_step": round(sand_step / rigid_step, 3),
         "sand_real_time_factor": round(rover.dt / sand_step, 2),
@@ -226,6 +265,7 @@ TARGETS: dict[str, tuple[str, float]] = {
     "env_step_over_physics": ("<=", 1.10), "real_time_factor": (">=", 15.0),
     "reset_ms": ("<=", 5.0), "smac_update_us": ("<=", 100.0),
     "smac_share_of_env_step": ("<=", 0.05),
+    "contact_angle_update_us": ("<=", 50.0), "crab_contact_angle_update_us": ("<=", 50.0),
     "sand_over_rigid_env_step": ("<=", 1.3), "sand_real_time_factor": (">=", 12.0),
 }
 

@@ -17,10 +17,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from smac_gym.evaluation.episode import Trace  # noqa: E402
+from smac_gym.rover.geometry import WHEEL_ORDER  # noqa: E402
 
 WHEELS = ("front", "middle", "rear")
 COLOURS = {"front": "tab:blue", "middle": "tab:orange", "rear": "tab:green",
-           "uniform": "tab:gray", "smac": "tab:orange", "oracle": "tab:blue"}
+           "uniform": "tab:gray", "smac": "tab:orange", "oracle": "tab:blue",
+           "contact_angle": "tab:red", "contact_angle_oracle": "tab:purple", "ppo": "tab:green",
+           "smac+ppo": "tab:olive"}
 
 
 def _save(fig: plt.Figure, path: Path) -> Path:
@@ -100,11 +103,15 @@ def beliefs(trace: Trace, path: Path) -> Path:
 
 
 def slip_energy_bars(rows: Sequence[dict[str, Any]], path: Path) -> Path:
-    """Slip and energy per metre by policy and course, with 95 % CI error bars."""
-    courses = list(dict.fromkeys((r["terrain"], r["friction"]) for r in rows))
+    """Slip and energy per metre by policy and course (and rover, if several), with 95 % CI
+    error bars."""
+    rovers = len({r.get("rover") for r in rows}) > 1
+    courses = list(dict.fromkeys((r.get("rover") if rovers else None, r["terrain"], r["friction"])
+                                 for r in rows))
     policies = list(dict.fromkeys(r["policy"] for r in rows))
-    index = {(r["policy"], r["terrain"], r["friction"]): r for r in rows}
-    fig, axes = plt.subplots(1, 2, figsize=(12, 3.6))
+    index = {(r["policy"], r.get("rover") if rovers else None, r["terrain"], r["friction"]): r
+             for r in rows}
+    fig, axes = plt.subplots(1, 2, figsize=(max(12.0, 6 + len(courses) * len(policies) / 6), 3.6))
     width = 0.8 / len(policies)
     for ax, key, label in ((axes[0], "slip_per_meter", "slip per metre (m/m)"),
                            (axes[1], "energy_per_meter", "energy per metre (J/m)")):
@@ -113,7 +120,8 @@ def slip_energy_bars(rows: Sequence[dict[str, Any]], path: Path) -> Path:
             errors = [index[(policy, *c)][f"{key}_ci95"] for c in courses]
             ax.bar(np.arange(len(courses)) + (k - (len(policies) - 1) / 2) * width, means, width,
                    yerr=errors, capsize=2, color=COLOURS.get(policy), label=policy)
-        ax.set_xticks(np.arange(len(courses)), [f"{t}\n{f}" for t, f in courses], fontsize=8)
+        ax.set_xticks(np.arange(len(courses)), [f"{t}\n{f}" + (f"\n{r}" if r else "")
+                                                for r, t, f in courses], fontsize=8)
         ax.set_ylabel(label)
         ax.set_yscale("log")
     axes[0].legend(fontsize=8)
@@ -187,4 +195,28 @@ def slip_against_slope(slopes: Sequence[float], slips: Sequence[float],
     ax.legend(fontsize=7)
     if title:
         ax.set_title(title, fontsize=10)
+    return _save(fig, path)
+
+
+def contact_angles(series: dict[str, Any], path: Path, title: str = "") -> Path:
+    """Estimated against true contact angles over time, left side, one panel per wheel.
+
+    ``series``: ``time`` (s), ``estimate`` and ``truth`` ((n, 6) rad, `WHEEL_ORDER`;
+    NaN truth where a wheel is in the air) and, optionally, ``stopped_at`` (s).
+    """
+    times = np.asarray(series["time"])
+    estimate, truth = np.degrees(series["estimate"]), np.degrees(series["truth"])
+    fig, axes = plt.subplots(3, 1, figsize=(8, 6), sharex=True)
+    for ax, wheel in zip(axes, WHEELS, strict=True):
+        k = WHEEL_ORDER.index(f"{wheel}_left")
+        ax.plot(times, truth[:, k], color="k", lw=1.2, label="truth")
+        ax.plot(times, estimate[:, k], color=COLOURS[wheel], lw=1.2, label="estimate")
+        if series.get("stopped_at") is not None:
+            ax.axvspan(series["stopped_at"], times[-1], color="0.9", label="standing still")
+        ax.set_ylabel(f"{wheel} (°)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="upper left")
+    axes[-1].set_xlabel("time (s)")
+    if title:
+        axes[0].set_title(title, fontsize=10)
     return _save(fig, path)

@@ -5,10 +5,11 @@
     python baselines/evaluate.py --policies uniform smac oracle ppo --frictions high --episodes 10
 
 By default it runs the paper's suite (step, hill and smooth_step at high
-friction; step, hill and rocks on sand) for uniform speed, SMAC and the
-oracle (``--policies ppo``, ``sac``, ``smac+ppo`` or ``smac+sac`` adds a
-learned policy: the model in ``agents/trained/<name>_<rover>``, ``+`` written
-``_``, or ``--model PATH``, a folder written by ``agents/train.py``), and
+friction; step, hill and rocks on sand) for uniform speed, SMAC and its
+oracle, contact-angle traction control and its oracle (``--policies ppo``,
+``sac``, ``smac+ppo`` or ``smac+sac`` adds a learned policy: the model in
+``agents/trained/<name>_<rover>``, ``+`` written ``_``, or ``--model PATH``, a
+folder written by ``agents/train.py``), and
 writes to ``--out``: ``summary.json`` / ``.csv`` / ``.md`` (the table, also
 printed), ``episodes.csv`` (every episode's metrics, by seed: policies on the
 same course and seed drove the same ground), ``run.json`` (command line, seeds,

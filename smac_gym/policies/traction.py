@@ -120,8 +120,9 @@ class ContactAnglePolicy(_ContactAngleControl):
 
 
 class ContactAngleOraclePolicy(_ContactAngleControl):
-    """The contact-angle controller fed the truth: the simulator's contact angles (from
-    its contact points), body pitch and suspension angles.  A wheel in the air keeps
+    """The contact-angle controller fed the truth: the simulator's contact angles
+    (`RoverState.contact_angles`: which wheels touch from its contact points, the angle
+    from the ground under them), body pitch and suspension angles.  A wheel in the air keeps
     its last angle.  The upper bound of what contact angles buy with this controller.
 
     Args:

@@ -22,7 +22,9 @@ Where the three circles nearly coincide (the suspension does not move: level
 ground or a uniform slope) the problem is singular; a small pull towards a
 prior decides it: the last estimate, relaxing towards the body's own axis at
 the wheels' mean speed, which is what a rigid rover does on such ground (a
-regularized Gauss–Newton step, in place of the original's Kalman filter).  At
+regularized Gauss–Newton step, in place of the original's Kalman filter).  A
+tick whose wheel speeds no rigid motion fits (a wheel slips: `SLIP_GATE`)
+takes the prior for the body velocity, the suspension's rates still used.  At
 rest nothing is observable and the last estimate is held: the method's known
 blind spot.
 

@@ -49,7 +49,14 @@ from tqdm import tqdm
 import smac_gym  # noqa: F401  (registers the environments)
 from smac_gym.evaluation import plots
 from smac_gym.evaluation.episode import Trace
-from smac_gym.evaluation.summary import METRICS, PAPER_SUITE, ROVERS, evaluate, format_table
+from smac_gym.evaluation.summary import (
+    METRICS,
+    PAPER_SUITE,
+    ROVERS,
+    format_table,
+    run_seeds,
+    summarize,
+)
 from smac_gym.policies.learned import rl_models
 from smac_gym.policies.registry import LEARNED, POLICIES
 from smac_gym.rover.ground import GROUND_PRESETS
@@ -95,7 +102,14 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--seed", type=int, default=0, help="first seed")
     parser.add_argument("--out", type=Path, default=Path("runs/evaluation"), help="output folder")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1,
-                        help="worker processes (the default is this machine's cores)")
+                        help="worker processes, or a local Ray's CPUs (the default is this "
+                             "machine's cores)")
+    parser.add_argument("--batch", type=int, default=4,
+                        help="episodes per task (a task runs its seeds in one env)")
+    parser.add_argument("--backend", choices=("pool", "ray"), default="pool",
+                        help="a process pool on this machine, or Ray (the ray extra)")
+    parser.add_argument("--address", help="with --backend ray: a running Ray cluster's address "
+                        "(ray start --head prints it); default: start a local Ray")
     args = parser.parse_args(argv)
     checks = (("rover", args.rovers, ROVERS), ("policy", args.policies, [*POLICIES, *LEARNED]),
               ("terrain", args.terrains or [], PRESETS),
@@ -104,8 +118,15 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         for name in names:
             if name not in valid:
                 parser.error(f"unknown {kind} {name!r}; valid: {', '.join(valid)}")
-    if args.episodes < 1 or args.workers < 1:
-        parser.error("--episodes and --workers must be at least 1")
+    if args.episodes < 1 or args.workers < 1 or args.batch < 1:
+        parser.error("--episodes, --workers and --batch must be at least 1")
+    if args.address is not None and args.backend != "ray":
+        parser.error("--address needs --backend ray")
+    if args.backend == "ray":
+        try:
+            import ray  # noqa: F401
+        except ImportError:
+            parser.error("--backend ray needs Ray: pip install -e '.[ray]'")
     learned = [p for p in args.policies if p in LEARNED]
     if args.model is not None and len(learned) != 1:
         parser.error("--model needs exactly one learned policy in --policies "
@@ -191,18 +212,42 @@ def write_outputs(out: Path, rows: list[dict[str, Any]], traces: dict[tuple, Tra
     return figures
 
 
-def _run(job: tuple[str, str, str, str], args: argparse.Namespace
-         ) -> tuple[dict[str, Any], Trace | None]:
-    policy, terrain, friction, rover = job
+#: A job: (policy, terrain, friction, rover); a task: a job and the seeds it runs.
+Job = tuple[str, str, str, str]
+Task = tuple[Job, tuple[int, ...]]
+
+
+class TaskFailed(Exception):
+    """A task raised: which one, and what."""
+
+    def __init__(self, task: Task, error: BaseException) -> None:
+        (policy, terrain, friction, rover), seeds = task
+        super().__init__(f"policy {policy}, course {terrain}/{friction}, rover {rover}, seeds "
+                         f"{seeds[0]}-{seeds[-1]}: {type(error).__name__}: {error}")
+
+
+def make_tasks(jobs: list[Job], args: argparse.Namespace) -> list[Task]:
+    """Every job's seeds, cut into tasks of ``--batch`` consecutive seeds."""
+    seeds = list(range(args.seed, args.seed + args.episodes))
+    return [(job, tuple(seeds[i : i + args.batch])) for job in jobs
+            for i in range(0, len(seeds), args.batch)]
+
+
+def _run(task: Task, args: argparse.Namespace) -> tuple[list[dict[str, Any]], Trace | None]:
+    """One task's episodes (and the trace of a job's first seed)."""
+    (policy, terrain, friction, rover), seeds = task
     model = model_folder(args, policy, rover) if policy in LEARNED else None
-    return evaluate(policy, terrain, friction, args.episodes, args.seed, trace=True, rover=rover,
-                    model=model)
+    return run_seeds(policy, terrain, friction, seeds, trace=seeds[0] == args.seed, rover=rover,
+                     model=model)
 
 
-def _run_job(work: tuple[tuple[str, str, str, str], argparse.Namespace]) -> tuple[Any, Any]:
-    """A worker's call: the job and its result."""
-    job, args = work
-    return job, _run(job, args)
+def _run_task(work: tuple[Task, argparse.Namespace]) -> tuple[Task, Any]:
+    """A worker's call: the task and its result."""
+    task, args = work
+    try:
+        return task, _run(task, args)
+    except Exception as error:
+        raise TaskFailed(task, error) from error
 
 
 def _worker_signals() -> None:
@@ -211,20 +256,19 @@ def _worker_signals() -> None:
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
-def run_jobs(jobs: list[tuple[str, str, str, str]], args: argparse.Namespace,
-             progress: tqdm) -> dict[tuple[str, str, str, str], Any]:
-    """Every job's result, in worker processes; a signal stops them all (`Interrupted`)."""
+def run_tasks(tasks: list[Task], args: argparse.Namespace, progress: tqdm) -> dict[Task, Any]:
+    """Every task's result, in worker processes; a signal stops them all (`Interrupted`)."""
     results = {}
     if args.workers == 1:
-        for job in jobs:
-            results[job] = _run(job, args)
-            progress.update(args.episodes)
+        for task in tasks:
+            results[task] = _run_task((task, args))[1]
+            progress.update(len(task[1]))
         return results
-    pool = multiprocessing.Pool(min(args.workers, len(jobs)), initializer=_worker_signals)
+    pool = multiprocessing.Pool(min(args.workers, len(tasks)), initializer=_worker_signals)
     try:
-        for job, result in pool.imap_unordered(_run_job, [(job, args) for job in jobs]):
-            results[job] = result
-            progress.update(args.episodes)
+        for task, result in pool.imap_unordered(_run_task, [(task, args) for task in tasks]):
+            results[task] = result
+            progress.update(len(task[1]))
         pool.close()
     except BaseException:
         pool.terminate()  # the workers are stopped, not waited for
@@ -234,28 +278,74 @@ def run_jobs(jobs: list[tuple[str, str, str, str]], args: argparse.Namespace,
     return results
 
 
+def run_tasks_ray(tasks: list[Task], args: argparse.Namespace, progress: tqdm
+                  ) -> dict[Task, Any]:
+    """Every task's result, one Ray task each (one CPU), on the cluster at ``--address`` or
+    a local Ray with ``--workers`` CPUs.  At most two tasks per CPU are in flight
+    (backpressure); the rest wait here.  A signal or a failed task cancels the rest."""
+    import ray  # the ray extra: only this backend needs it
+
+    if args.address is None:
+        ray.init(num_cpus=args.workers, include_dashboard=False, log_to_driver=False,
+                 configure_logging=False)
+    else:
+        ray.init(address=args.address, log_to_driver=False, configure_logging=False)
+    remote = ray.remote(num_cpus=1, max_retries=0)(_run)
+    limit = 2 * max(1, int(ray.cluster_resources().get("CPU", 1)))
+    todo, pending, results = list(reversed(tasks)), {}, {}
+    try:
+        while todo or pending:
+            while todo and len(pending) < limit:
+                task = todo.pop()
+                pending[remote.remote(task, args)] = task
+            (ref,), _ = ray.wait(list(pending), num_returns=1)
+            task = pending.pop(ref)
+            try:
+                results[task] = ray.get(ref)
+            except ray.exceptions.RayError as error:
+                raise TaskFailed(task, error.cause if isinstance(
+                    error, ray.exceptions.RayTaskError) else error) from None
+            progress.update(len(task[1]))
+    finally:
+        for ref in pending:
+            ray.cancel(ref, force=True)
+        ray.shutdown()
+    return results
+
+
 def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
     jobs = [(p, t, f, r) for r in args.rovers for t, f in courses(args) for p in args.policies]
+    tasks = make_tasks(jobs, args)
     started = time.perf_counter()
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, _interrupt)
     try:
         with tqdm(total=len(jobs) * args.episodes, desc="episodes", unit="ep") as progress:
-            results = run_jobs(jobs, args, progress)
+            backend = run_tasks_ray if args.backend == "ray" else run_tasks
+            results = backend(tasks, args, progress)
     except Interrupted as interrupted:
         print(f"\nevaluate.py: stopped by {interrupted}; no results written", file=sys.stderr)
         raise SystemExit(128 + interrupted.signum) from None
+    except TaskFailed as failed:
+        print(f"\nevaluate.py: a task failed ({failed}); no results written", file=sys.stderr)
+        raise SystemExit(1) from None
     finally:
         signal.signal(signal.SIGINT, signal.default_int_handler)
         signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    rows = [results[job][0] for job in jobs]
-    traces = {job: results[job][1] for job in jobs if results[job][1] is not None}
+    rows, traces = [], {}
+    for job in jobs:
+        mine = [task for task in tasks if task[0] == job]  # in seed order
+        rows.append(summarize(*job, [e for task in mine for e in results[task][0]]))
+        if results[mine[0]][1] is not None:
+            traces[job] = results[mine[0]][1]
     run = {
         "command": [sys.executable, *sys.argv] if argv is None else ["evaluate.py", *argv],
         "seeds": [args.seed, args.seed + args.episodes - 1],
         "wall_time_s": round(time.perf_counter() - started, 1),
         "workers": args.workers,
+        "backend": args.backend,
+        "batch": args.batch,
         "versions": {name: metadata.version(name) for name in
                      ("smac_gym", "gymnasium", "pybullet", "numpy", "matplotlib")
                      + (("stable_baselines3", "torch") if set(args.policies) & set(LEARNED)

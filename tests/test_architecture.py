@@ -9,7 +9,8 @@ The rules (``docs/`` and the README's layout describe the subpackages):
   inside a function, to load a trained model;
 - `smac_gym.evaluation` uses the rover, SMAC and the policies;
 - `smac_gym.rl` (training) is the only subpackage that imports torch,
-  stable-baselines3 or PyYAML.
+  stable-baselines3 or PyYAML;
+- no part of the package imports Ray (``baselines/evaluate.py --backend ray`` does).
 """
 
 import ast
@@ -41,7 +42,7 @@ LAZY = {("policies.learned", "rl")}
 THIRD_PARTY = {
     "torch": {"rl"}, "stable_baselines3": {"rl"}, "yaml": {"rl"}, "tensorboard": {"rl"},
     "pybullet": {"rover.sim", "rover.rig"}, "pybullet_utils": {"rover.sim", "rover.rig"},
-    "matplotlib": {"evaluation.plots"},
+    "matplotlib": {"evaluation.plots"}, "ray": set(),  # Ray: baselines/ only, never the package
 }
 RL_BLOCKED = ("torch", "stable_baselines3", "yaml")
 

@@ -10,6 +10,7 @@ not depend on how the work is split between processes.  The command line is
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -45,6 +46,41 @@ def _ci(values: list[float]) -> float | None:
     return metrics.ci95(finite) if finite else None
 
 
+def run_seeds(
+    policy_name: str, terrain: str, friction: str, seeds: Sequence[int], trace: bool = False,
+    rover: str = "rocker_bogie", model: str | Path | None = None,
+) -> tuple[list[dict[str, Any]], Trace | None]:
+    """Episodes of one policy on one course with one rover, one per seed, in one env.
+
+    Returns each episode's ``seed`` and metrics, in the order of ``seeds``, and with
+    ``trace`` the trace of the first.  An episode depends only on its (policy,
+    course, seed), so the seeds of a course may be split between calls (processes,
+    machines) and `summarize`'d together.
+    """
+    env = gym.make(ROVERS[rover], terrain=terrain, friction=friction)
+    policy = make_policy(policy_name, env, model)
+    recorded = Trace(policy_name, terrain, friction, env.unwrapped.dt) if trace else None
+    results = [{"seed": seed, **run_episode(env, policy, seed, recorded if k == 0 else None)}
+               for k, seed in enumerate(seeds)]
+    env.close()
+    return results, recorded
+
+
+def summarize(policy_name: str, terrain: str, friction: str, rover: str,
+              per_episode: list[dict[str, Any]]) -> dict[str, Any]:
+    """The summary row of episodes (`run_seeds`' results, in seed order): each metric's mean
+    over the episodes where it applies and its 95 % CI as ``<metric>_ci95`` (``None``
+    where it never applies), and ``per_episode``."""
+    row: dict[str, Any] = {"rover": rover, "policy": policy_name, "terrain": terrain,
+                           "friction": friction, "episodes": len(per_episode)}
+    for key in METRICS:
+        values = [r[key] for r in per_episode]
+        row[key] = _mean(values)
+        row[f"{key}_ci95"] = _ci(values)
+    row["per_episode"] = per_episode
+    return row
+
+
 def evaluate(
     policy_name: str, terrain: str, friction: str, episodes: int, seed: int = 0,
     trace: bool = False, rover: str = "rocker_bogie", model: str | Path | None = None,
@@ -52,25 +88,12 @@ def evaluate(
     """One policy on one course, with one rover, over seeds ``seed … seed + episodes − 1``.
 
     ``model``: the model folder of a learned policy (see `make_policy`).
-    Returns the summary row (each metric's mean over the episodes where it
-    applies, and its 95 % CI as ``<metric>_ci95``; ``None`` where it never
-    applies; ``per_episode``: each episode's ``seed`` and metrics) and, with
-    ``trace``, the trace of the first episode.
+    Returns the summary row (`summarize`) and, with ``trace``, the trace of the
+    first episode.
     """
-    env = gym.make(ROVERS[rover], terrain=terrain, friction=friction)
-    policy = make_policy(policy_name, env, model)
-    recorded = Trace(policy_name, terrain, friction, env.unwrapped.dt) if trace else None
-    results = [run_episode(env, policy, seed + k, recorded if k == 0 else None)
-               for k in range(episodes)]
-    env.close()
-    row: dict[str, Any] = {"rover": rover, "policy": policy_name, "terrain": terrain,
-                           "friction": friction, "episodes": episodes}
-    for key in METRICS:
-        values = [r[key] for r in results]
-        row[key] = _mean(values)
-        row[f"{key}_ci95"] = _ci(values)
-    row["per_episode"] = [{"seed": seed + k, **r} for k, r in enumerate(results)]
-    return row, recorded
+    results, recorded = run_seeds(policy_name, terrain, friction,
+                                  range(seed, seed + episodes), trace, rover, model)
+    return summarize(policy_name, terrain, friction, rover, results), recorded
 
 
 def format_table(rows: list[dict[str, Any]]) -> str:

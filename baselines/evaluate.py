@@ -286,8 +286,8 @@ def run_tasks_ray(tasks: list[Task], args: argparse.Namespace, progress: tqdm
     import ray  # the ray extra: only this backend needs it
 
     if args.address is None:
-        ray.init(num_cpus=args.workers, include_dashboard=False, log_to_driver=False,
-                 configure_logging=False)
+        ray.init(address="local", num_cpus=args.workers, include_dashboard=False,
+                 log_to_driver=False, configure_logging=False)  # a new Ray, even beside another
     else:
         ray.init(address=args.address, log_to_driver=False, configure_logging=False)
     remote = ray.remote(num_cpus=1, max_retries=0)(_run)

@@ -98,3 +98,40 @@ def ci95(values: Sequence[float]) -> float:
 _T95 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179,
         2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064,
         2.060, 2.056, 2.052, 2.048, 2.045, 2.042, 1.960)
+
+
+def iqm(values: ArrayLike) -> float:
+    """Interquartile mean: the mean of the middle 50 % of ``values`` (all of them pooled),
+    Agarwal et al. 2021's summary of a few training runs.  Sorted, a quarter is cut off each
+    end; where a quarter is not a whole number of values, the boundary ones count in part."""
+    x = np.sort(np.asarray(values, dtype=np.float64).ravel())
+    n = len(x)
+    if n == 0:
+        return float("nan")
+    # each value covers [k, k + 1) of [0, n); keep the part of it inside [n/4, 3n/4)
+    k = np.arange(n)
+    weights = np.clip(np.minimum(k + 1, 0.75 * n) - np.maximum(k, 0.25 * n), 0.0, 1.0)
+    return float(np.sum(weights * x) / np.sum(weights))
+
+
+def stratified_bootstrap_ci(
+    scores: ArrayLike, statistic: Any = iqm, repetitions: int = 2000, confidence: float = 0.95,
+    rng: np.random.Generator | None = None,
+) -> tuple[float, float]:
+    """Percentile bootstrap CI of ``statistic`` over runs, stratified by task.
+
+    ``scores``: (runs, tasks), e.g. training seeds × courses.  Each repetition
+    resamples the runs with replacement within every task independently (Agarwal et
+    al. 2021, "Deep RL at the edge of the statistical precipice") and applies
+    ``statistic`` to the resampled (runs, tasks) array.
+    """
+    scores = np.asarray(scores, dtype=np.float64)
+    if scores.ndim == 1:
+        scores = scores[:, None]
+    rng = np.random.default_rng(0) if rng is None else rng
+    runs, tasks = scores.shape
+    picks = rng.integers(0, runs, size=(repetitions, runs, tasks))
+    samples = np.take_along_axis(scores[None, :, :].repeat(repetitions, 0), picks, axis=1)
+    values = np.array([statistic(sample) for sample in samples])
+    tail = 100 * (1 - confidence) / 2
+    return float(np.percentile(values, tail)), float(np.percentile(values, 100 - tail))

@@ -50,3 +50,19 @@ def test_evaluate_row_and_table():
     assert len(trace.commands) == len(trace.true_centres) > 100
     table = format_table([row])
     assert "| uniform | flat | high | 100% |" in table and "—" in table
+
+
+def test_the_interquartile_mean_drops_the_outer_quarters():
+    assert metrics.iqm([1, 2, 3, 4]) == 2.5
+    assert metrics.iqm([1, 2, 3, 4, 5, 6, 7, 8]) == 4.5
+    assert metrics.iqm([1, 2, 3, 4, 5]) == 3.0  # the quarter boundary falls inside a value
+    assert metrics.iqm([0.0, 0.0, 0.0, 100.0]) == 0.0  # one wild run does not move it
+
+
+def test_the_stratified_bootstrap_ci_brackets_the_iqm():
+    rng = np.random.default_rng(1)
+    scores = rng.normal(1.0, 0.1, size=(5, 3)) + np.array([0.0, 1.0, 2.0])  # seeds × courses
+    low, high = metrics.stratified_bootstrap_ci(scores)
+    assert low < metrics.iqm(scores) < high
+    assert scores.min() <= low and high <= scores.max()
+    assert metrics.stratified_bootstrap_ci(np.ones((3, 2))) == (1.0, 1.0)

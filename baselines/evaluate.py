@@ -290,6 +290,11 @@ def run_tasks_ray(tasks: list[Task], args: argparse.Namespace, progress: tqdm
                  log_to_driver=False, configure_logging=False)  # a new Ray, even beside another
     else:
         ray.init(address=args.address, log_to_driver=False, configure_logging=False)
+    # ray.init installs its own handlers, and an exception raised inside ray.wait's C code
+    # comes out as a SystemError: the signal is noted here and raised between waits
+    signals: list[int] = []
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda signum, frame: signals.append(signum))
     remote = ray.remote(num_cpus=1, max_retries=0)(_run)
     limit = 2 * max(1, int(ray.cluster_resources().get("CPU", 1)))
     todo, pending, results = list(reversed(tasks)), {}, {}
@@ -298,7 +303,12 @@ def run_tasks_ray(tasks: list[Task], args: argparse.Namespace, progress: tqdm
             while todo and len(pending) < limit:
                 task = todo.pop()
                 pending[remote.remote(task, args)] = task
-            (ref,), _ = ray.wait(list(pending), num_returns=1)
+            done: list = []
+            while not done:
+                if signals:
+                    raise Interrupted(signals[0])
+                done, _ = ray.wait(list(pending), num_returns=1, timeout=0.5)
+            ref = done[0]
             task = pending.pop(ref)
             try:
                 results[task] = ray.get(ref)

@@ -2,8 +2,10 @@
 
 import importlib.util
 import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -44,3 +46,17 @@ def test_a_failed_task_names_its_job(tmp_path):
 def test_address_needs_the_ray_backend():
     result = run("--address", "auto", "--out", "/tmp/never")
     assert result.returncode == 2 and "--address needs --backend ray" in result.stderr
+
+
+def test_a_signal_cancels_the_ray_run_without_a_traceback(tmp_path):
+    process = subprocess.Popen(
+        [sys.executable, str(SCRIPT), "--backend", "ray", "--policies", "uniform",
+         "--terrains", "hill", "--frictions", "high", "--episodes", "40", "--workers", "1",
+         "--out", str(tmp_path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        env={**os.environ, "MPLBACKEND": "Agg"})
+    time.sleep(10)  # Ray is up and the first tasks run
+    process.send_signal(signal.SIGINT)
+    _, stderr = process.communicate(timeout=60)
+    assert process.returncode == 128 + signal.SIGINT, stderr[-2000:]
+    assert "Traceback" not in stderr and "stopped by SIGINT" in stderr
+    assert not (tmp_path / "summary.md").exists()

@@ -47,7 +47,7 @@ TRAIN = Path(__file__).resolve().parent / "train.py"
 EVAL_SEED = 1000
 #: The classical references evaluated beside the learned seeds.
 REFERENCES = ("smac", "oracle")
-SCORES = (("slip_per_meter", "slip per m", 3), ("mean_reward", "return", 1))
+SCORES = (("slip_per_meter", "slip per m", 4), ("mean_reward", "return", 2))
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
@@ -180,7 +180,7 @@ def summary(result: dict[str, Any], algo: str) -> str:
     seeds = result["seeds"]
     header = ("| course | metric | " + " | ".join(f"seed {s}" for s in seeds)
               + f" | {algo} IQM [95 % CI] | " + " | ".join(REFERENCES) + " |")
-    lines = [header, "|---" * (4 + len(seeds) + len(REFERENCES)) + "|"]
+    lines = [header, "|---" * (3 + len(seeds) + len(REFERENCES)) + "|"]
     for course in result["courses"]:
         for key, label, digits in SCORES:
             cells = [f"{result['per_seed'][str(s)][course][key]:.{digits}f}" for s in seeds]

@@ -218,12 +218,14 @@ Task = tuple[Job, tuple[int, ...]]
 
 
 class TaskFailed(Exception):
-    """A task raised: which one, and what."""
+    """A task raised; the message says which task and what (one string: it crosses process
+    boundaries by pickle)."""
 
-    def __init__(self, task: Task, error: BaseException) -> None:
+    @classmethod
+    def of(cls, task: Task, error: BaseException) -> TaskFailed:
         (policy, terrain, friction, rover), seeds = task
-        super().__init__(f"policy {policy}, course {terrain}/{friction}, rover {rover}, seeds "
-                         f"{seeds[0]}-{seeds[-1]}: {type(error).__name__}: {error}")
+        return cls(f"policy {policy}, course {terrain}/{friction}, rover {rover}, seeds "
+                   f"{seeds[0]}-{seeds[-1]}: {type(error).__name__}: {error}")
 
 
 def make_tasks(jobs: list[Job], args: argparse.Namespace) -> list[Task]:
@@ -247,7 +249,7 @@ def _run_task(work: tuple[Task, argparse.Namespace]) -> tuple[Task, Any]:
     try:
         return task, _run(task, args)
     except Exception as error:
-        raise TaskFailed(task, error) from error
+        raise TaskFailed.of(task, error) from error
 
 
 def _worker_signals() -> None:
@@ -313,7 +315,7 @@ def run_tasks_ray(tasks: list[Task], args: argparse.Namespace, progress: tqdm
             try:
                 results[task] = ray.get(ref)
             except ray.exceptions.RayError as error:
-                raise TaskFailed(task, error.cause if isinstance(
+                raise TaskFailed.of(task, error.cause if isinstance(
                     error, ray.exceptions.RayTaskError) else error) from None
             progress.update(len(task[1]))
     finally:

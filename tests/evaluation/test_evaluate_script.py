@@ -1,6 +1,7 @@
 """baselines/evaluate.py, headless, on a tiny configuration."""
 
 import csv
+import importlib.util
 import json
 import os
 import signal
@@ -150,3 +151,15 @@ def test_a_second_run_replaces_the_first_runs_outputs(tmp_path):
     assert not (tmp_path / "fig5_wheel_paths.png").exists()  # the earlier run's figure is gone
     assert "smac" not in (tmp_path / "summary.md").read_text()
     assert (tmp_path / "notes.txt").read_text() == "mine"  # not the run's: left alone
+
+
+def test_a_failed_task_in_the_pool_names_its_job(tmp_path):
+    spec = importlib.util.spec_from_file_location("evaluate_pool", SCRIPT)
+    evaluate = importlib.util.module_from_spec(spec)
+    sys.modules["evaluate_pool"] = evaluate  # the pool's workers unpickle its functions by name
+    spec.loader.exec_module(evaluate)
+    args = evaluate.parse_args(["--workers", "2", "--out", str(tmp_path)])
+    tasks = [(("uniform", "no_such_course", "high", "rocker_bogie"), (0, 1)),
+             (("uniform", "flat", "high", "rocker_bogie"), (0,))]
+    with pytest.raises(evaluate.TaskFailed, match="no_such_course.*seeds 0-1.*unknown terrain"):
+        evaluate.run_tasks(tasks, args, evaluate.tqdm(disable=True))

@@ -345,9 +345,11 @@ def main(argv: list[str] | None = None) -> None:
     finally:
         signal.signal(signal.SIGINT, signal.default_int_handler)
         signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    by_job: dict[Job, list[Task]] = {job: [] for job in jobs}
+    for task in tasks:  # in seed order within each job
+        by_job[task[0]].append(task)
     rows, traces = [], {}
-    for job in jobs:
-        mine = [task for task in tasks if task[0] == job]  # in seed order
+    for job, mine in by_job.items():
         rows.append(summarize(*job, [e for task in mine for e in results[task][0]]))
         if results[mine[0]][1] is not None:
             traces[job] = results[mine[0]][1]

@@ -39,7 +39,7 @@ class _ContactAngleControl:
         deadband: rad/s; each wheel's deviation from the nominal speed shrinks by this much.
     """
 
-    def __init__(self, env: gym.Env, speed: float | None, deadband: float) -> None:
+    def __init__(self, env: gym.Env, speed: float | None = None, deadband: float = 0.05) -> None:
         check_raw_observation(env, type(self).__name__)
         self.rover = rover = env.unwrapped
         self.speed = rover.target_speed if speed is None else speed  # type: ignore[attr-defined]
@@ -130,9 +130,6 @@ class ContactAngleOraclePolicy(_ContactAngleControl):
         speed: nominal forward speed, m/s (default: the environment's target speed).
         deadband: rad/s, as `ContactAnglePolicy`'s.
     """
-
-    def __init__(self, env: gym.Env, speed: float | None = None, deadband: float = 0.05) -> None:
-        super().__init__(env, speed, deadband)
 
     def predict(
         self,

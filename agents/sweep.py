@@ -13,6 +13,9 @@ task holding as many CPUs as the recipe has envs, and every evaluation a
 one-CPU task (``--address`` for a running cluster, else a local Ray with this
 machine's cores); ``local`` runs them one after another here.
 
+``--evaluate-only`` trains nothing and evaluates the models already in the
+seed folders (another course list, more episodes).
+
 Writes into ``--out``: the seed folders, ``sweep.json`` (per seed and course the
 slip per metre and return, and across seeds their interquartile mean with a
 stratified bootstrap 95 % CI, Agarwal et al. 2021), ``summary.md`` (the table),
@@ -66,6 +69,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--episodes", type=int, default=12, help="evaluation episodes per course")
     parser.add_argument("--backend", choices=("local", "ray"), default="local")
     parser.add_argument("--address", help="with --backend ray: a running cluster's address")
+    parser.add_argument("--evaluate-only", action="store_true",
+                        help="train nothing: evaluate the models already in --out/seed_<s>")
     args = parser.parse_args(argv)
     if len(set(args.seeds)) != len(args.seeds):
         parser.error("--seeds: each seed once")
@@ -75,6 +80,11 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         parser.error("--address needs --backend ray")
     if args.episodes < 1:
         parser.error("--episodes must be at least 1")
+    if args.evaluate_only:
+        missing = [str(args.out / f"seed_{s}" / "model.zip") for s in args.seeds
+                   if not (args.out / f"seed_{s}" / "model.zip").is_file()]
+        if missing:
+            parser.error(f"--evaluate-only: no trained model at {', '.join(missing)}")
     args.courses = [tuple(c.split(":")) for c in args.courses]
     if any(len(c) != 2 for c in args.courses):
         parser.error("--courses: terrain:friction pairs, e.g. step:high")
@@ -128,8 +138,11 @@ def run_all(args: argparse.Namespace) -> tuple[dict[int, tuple[int, str]], dict[
             return (args.algo, course, args.episodes, rover, str(args.out / f"seed_{who}"))
         return (who, course, args.episodes, rover, None)
 
+    if args.evaluate_only:
+        commands = {}  # the models are there (parse_args checked)
     if args.backend == "local":
         trained = {seed: train_seed(command) for seed, command in commands.items()}
+        trained.update({seed: (0, "") for seed in args.seeds if seed not in commands})
         return trained, {job: evaluate_seed(*evaluation(job)) for job in jobs
                          if not isinstance(job[0], int) or trained[job[0]][0] == 0}
     import ray  # the ray extra
@@ -141,6 +154,7 @@ def run_all(args: argparse.Namespace) -> tuple[dict[int, tuple[int, str]], dict[
         train_task = ray.remote(num_cpus=n_envs(args), max_retries=0)(train_seed)
         refs = {seed: train_task.remote(command) for seed, command in commands.items()}
         trained = dict(zip(refs, ray.get(list(refs.values())), strict=True))
+        trained.update({seed: (0, "") for seed in args.seeds if seed not in commands})
         eval_task = ray.remote(num_cpus=1, max_retries=0)(evaluate_seed)
         jobs = [job for job in jobs if not isinstance(job[0], int) or trained[job[0]][0] == 0]
         scores = dict(zip(jobs, ray.get([eval_task.remote(*evaluation(job)) for job in jobs]),

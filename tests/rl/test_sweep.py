@@ -1,7 +1,9 @@
-"""agents/sweep.py: two short trainings on a local Ray, their folders, the aggregate (slow)."""
+"""agents/sweep.py: two short trainings on a local Ray, their folders, the aggregate; the
+shipped model re-evaluated with --evaluate-only (slow)."""
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -34,3 +36,19 @@ def test_two_seeds_train_through_ray_and_aggregate(tmp_path):
     assert set(sweep["references"]) == {"smac", "oracle"}
     assert "| hill/high | slip per m |" in (tmp_path / "summary.md").read_text()
     assert (tmp_path / "learning_curves.png").is_file()
+
+
+def test_evaluate_only_scores_the_models_already_there(tmp_path):
+    shipped = Path(__file__).resolve().parents[2] / "agents" / "trained" / "ppo_rocker_bogie"
+    shutil.copytree(shipped, tmp_path / "seed_7")
+    command = [sys.executable, str(SCRIPT), "--seeds", "7", "--out", str(tmp_path),
+               "--evaluate-only", "--courses", "hill:high", "--episodes", "1"]
+    result = subprocess.run(command, capture_output=True, text=True, timeout=600,
+                            env={**os.environ, "MPLBACKEND": "Agg"})
+    assert result.returncode == 0, result.stderr[-3000:]
+    sweep = json.loads((tmp_path / "sweep.json").read_text())
+    assert sweep["seeds"] == [7] and set(sweep["per_seed"]["7"]) == {"hill/high"}
+    # no training ran: the shipped run's files are untouched
+    assert (tmp_path / "seed_7" / "run.json").read_bytes() == (shipped / "run.json").read_bytes()
+    missing = subprocess.run([*command[:3], "8", *command[4:]], capture_output=True, text=True)
+    assert missing.returncode == 2 and "no trained model" in missing.stderr

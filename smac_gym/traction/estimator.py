@@ -56,11 +56,12 @@ AXIS_PULL = 0.05
 #: side's mean speed slips: the tick's wheel speeds are not used (the prior stands in).
 SLIP_GATE = 0.3
 #: Gauss–Newton steps per update, at most, from the last estimate; they stop at a step
-#: shorter than `TOLERANCE` of the fastest wheel's speed (about 1e-4 rad in the angles).
-#: Over traverses of the step and the hill half the ticks stop after four steps, nine in
-#: ten after six; capped at three, the step's RMSE (exact sensors) was 3–4° worse, of 18–19°.
+#: shorter than `TOLERANCE` of the fastest wheel's speed.  Over traverses of the step
+#: and the hill half the ticks stop after three steps, nine in ten after five, and nine
+#: in ten end within 0.01° of the converged angles; capped at three steps, the step's
+#: RMSE (exact sensors) was 3–4° worse, of 18–19°.
 ITERATIONS = 8
-TOLERANCE = 1e-4
+TOLERANCE = 1e-3
 
 
 class ContactAngleEstimator:

@@ -57,11 +57,12 @@ AXIS_PULL = 0.05
 SLIP_GATE = 0.3
 #: Gauss–Newton steps per update, at most, from the last estimate; they stop at a step
 #: shorter than `TOLERANCE` of the fastest wheel's speed.  Over traverses of the step
-#: and the hill half the ticks stop after three steps, nine in ten after five, and nine
-#: in ten end within 0.01° of the converged angles; capped at three steps, the step's
-#: RMSE (exact sensors) was 3–4° worse, of 18–19°.
+#: and the hill half the ticks stop after four steps, nine in ten after six, and nine in
+#: ten end within 0.001° of the converged angles.  Capped at three steps, the step's RMSE
+#: (exact sensors) was 3–4° worse, of 18–19°; stopping at 1e-3, the closed loop of one
+#: noisy hill traverse in twelve (seed 4) fell into a wheel-speed oscillation.
 ITERATIONS = 8
-TOLERANCE = 1e-3
+TOLERANCE = 1e-4
 
 
 class ContactAngleEstimator:

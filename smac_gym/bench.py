@@ -20,6 +20,8 @@ ratios, machines are noisy):
   ≤ 50 µs), ``contact_angle_control_us`` the rest of `ContactAnglePolicy`'s
   tick (its controller); ``crab_contact_angle_update_us`` the same update on
   the CRAB, whose rolling rear bogie needs 3-D kinematics (target ≤ 50 µs);
+  ``contact_angle_over_smac_update`` the rocker-bogie's update over SMAC's, the
+  same run's ratio (the machine's speed cancels);
 * ``sand_env_steps_per_s``, ``sand_over_rigid_env_step`` and
   ``sand_real_time_factor``: ``env.step`` on the ``hill`` course on sand (the
   soil model at every physics step), blocks alternating with the same step on
@@ -201,6 +203,7 @@ def run(blocks: int = 2000, resets: int = 200) -> dict[str, Any]:
         "contact_angle_update_us": round(contact_update, 1),
         "contact_angle_control_us": round(contact_control, 1),
         "crab_contact_angle_update_us": round(crab_contact_update, 1),
+        "contact_angle_over_smac_update": round(contact_update / smac_update, 3),
         "sand_env_steps_per_s": round(1.0 / sand_step, 1),
         "sand_over_rigid_env_step": round(sand_step / rigid_step, 3),
         "sand_real_time_factor": round(rover.dt / sand_step, 2),

@@ -11,9 +11,13 @@ def test_bench_prints_one_json_object_last(capsys):
     figures = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert status == (1 if figures["missed"] else 0)
     for key in ("physics_steps_per_s", "env_steps_per_s", "substeps", "real_time_factor",
-                "reset_ms", "reset_new_terrain_ms", "smac_update_us", "smac_share_of_env_step"):
+                "reset_ms", "reset_new_terrain_ms", "smac_update_us", "smac_share_of_env_step",
+                "contact_angle_update_us", "crab_contact_angle_update_us",
+                "contact_angle_over_smac_update"):
         assert figures[key] > 0, key
     assert figures["substeps"] == 12
+    assert figures["contact_angle_over_smac_update"] == pytest.approx(
+        figures["contact_angle_update_us"] / figures["smac_update_us"], abs=2e-3)
 
 
 def test_missed_targets_are_named():

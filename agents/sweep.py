@@ -128,7 +128,9 @@ def n_envs(args: argparse.Namespace) -> int:
 def run_all(args: argparse.Namespace) -> tuple[dict[int, tuple[int, str]], dict[tuple, Any]]:
     """Train every seed, then evaluate every seed's model and the references."""
     rover = next(name for name, env_id in ROVERS.items() if env_id == args.env_id)
-    commands = {seed: train_command(args, seed) for seed in args.seeds}
+    commands = ({} if args.evaluate_only  # the models are there (parse_args checked)
+                else {seed: train_command(args, seed) for seed in args.seeds})
+    before = {seed: (0, "") for seed in args.seeds if seed not in commands}
     jobs = [(seed, course) for seed in args.seeds for course in args.courses]
     jobs += [(name, course) for name in REFERENCES for course in args.courses]
 
@@ -138,11 +140,8 @@ def run_all(args: argparse.Namespace) -> tuple[dict[int, tuple[int, str]], dict[
             return (args.algo, course, args.episodes, rover, str(args.out / f"seed_{who}"))
         return (who, course, args.episodes, rover, None)
 
-    if args.evaluate_only:
-        commands = {}  # the models are there (parse_args checked)
     if args.backend == "local":
-        trained = {seed: train_seed(command) for seed, command in commands.items()}
-        trained.update({seed: (0, "") for seed in args.seeds if seed not in commands})
+        trained = {**before, **{seed: train_seed(command) for seed, command in commands.items()}}
         return trained, {job: evaluate_seed(*evaluation(job)) for job in jobs
                          if not isinstance(job[0], int) or trained[job[0]][0] == 0}
     import ray  # the ray extra
@@ -153,8 +152,7 @@ def run_all(args: argparse.Namespace) -> tuple[dict[int, tuple[int, str]], dict[
     try:
         train_task = ray.remote(num_cpus=n_envs(args), max_retries=0)(train_seed)
         refs = {seed: train_task.remote(command) for seed, command in commands.items()}
-        trained = dict(zip(refs, ray.get(list(refs.values())), strict=True))
-        trained.update({seed: (0, "") for seed in args.seeds if seed not in commands})
+        trained = {**before, **dict(zip(refs, ray.get(list(refs.values())), strict=True))}
         eval_task = ray.remote(num_cpus=1, max_retries=0)(evaluate_seed)
         jobs = [job for job in jobs if not isinstance(job[0], int) or trained[job[0]][0] == 0]
         scores = dict(zip(jobs, ray.get([eval_task.remote(*evaluation(job)) for job in jobs]),

@@ -119,10 +119,6 @@ class PlanarKinematics:
                 self._chains[side][position] = links
                 if rolling:
                     self._rolling[(side, position)] = links_3d
-        # per side and wheel: (position, its planar chain, or None below a joint about ±x)
-        self._planar = {side: [(position, None if (side, position) in self._rolling
-                                else self._chains[side][position])
-                               for position in WHEEL_POSITIONS] for side in SIDES}
         self.links = {side: self._side_links(side) for side in SIDES}
 
     def wheel_centre(self, pitch: float, angles: Sequence[float], side: str, position: str) -> Vec2:
@@ -164,76 +160,35 @@ class PlanarKinematics:
                     c0, c2 = c0 * cq - c2 * sq, c0 * sq + c2 * cq
         return rotate(x, z, pitch)
 
-    def wheel_centre_rates(self, pitch: float, pitch_rate: float, angles: Sequence[float],
-                           angle_rates: Sequence[float], side: str
-                           ) -> list[tuple[float, float, float]]:
-        """Per wheel of ``side`` (front, middle, rear): the rates of change of `wheel_centre`
-        (m/s, x and z) and of `carrier_pitch` (rad/s), analytically.
+    def wheel_centre_rate(self, pitch: float, pitch_rate: float, angles: Sequence[float],
+                          angle_rates: Sequence[float], side: str, position: str
+                          ) -> tuple[float, float, float]:
+        """Rate of change of `wheel_centre` (m/s, x and z) and of `carrier_pitch` (rad/s).
 
-        A planar chain: each origin rotated by its accumulated angle a turns at ȧ,
-        d/dt rotate(o, a) = ȧ·(z', −x') for the rotated (x', z').  A wheel below a
-        joint about ±x: `_centre_rate_3d`.
-
-        Args:
-            pitch: body pitch, rad; pitch_rate: its rate, rad/s.
-            angles: suspension angles, rad, in ``geometry.suspension_joints`` order.
-            angle_rates: their rates, rad/s.
-            side: ``"left"`` or ``"right"``.
+        For a planar chain, analytically: each origin rotated by its accumulated
+        angle a turns at ȧ, d/dt rotate(o, a) = ȧ·(z', −x') for the rotated
+        (x', z').  A wheel below a joint about ±x, by a central difference.
         """
-        result = []
-        for position, chain in self._planar[side]:
-            angle, rate = pitch, pitch_rate
-            if chain is None:  # a 3-D chain
-                chain_3d = self._rolling[(side, position)]
-                vx, vz = self._centre_rate_3d(pitch, pitch_rate, angles, angle_rates, chain_3d)
-                for _, _, _, joint, about_x, sign in chain_3d:
-                    if joint >= 0 and not about_x:
-                        rate += sign * angle_rates[joint]
-                result.append((vx, vz, rate))
-                continue
-            vx = vz = 0.0
-            c, s = math.cos(angle), math.sin(angle)
-            for ox, oz, joint, sign in chain:
-                vx += rate * (oz * c - ox * s)  # rotate(ox, oz, angle), inlined
-                vz -= rate * (ox * c + oz * s)
-                if joint >= 0:
-                    angle += sign * angles[joint]
-                    rate += sign * angle_rates[joint]
-                    c, s = math.cos(angle), math.sin(angle)
-            result.append((vx, vz, rate))
-        return result
-
-    @staticmethod
-    def _centre_rate_3d(pitch: float, pitch_rate: float, angles: Sequence[float],
-                        angle_rates: Sequence[float],
-                        chain: list[tuple[float, float, float, int, bool, float]]) -> Vec2:
-        """d/dt of `_centre_3d`: the rows a and c of the rotation (the x and z of the
-        position) and their rates, carried down the chain; then the pitch's turn."""
-        x = z = dx = dz = 0.0
-        a0, a1, a2, c0, c1, c2 = 1.0, 0.0, 0.0, 0.0, 0.0, 1.0
-        da0 = da1 = da2 = dc0 = dc1 = dc2 = 0.0
-        for ox, oy, oz, joint, about_x, sign in chain:
-            x += a0 * ox + a1 * oy + a2 * oz
-            z += c0 * ox + c1 * oy + c2 * oz
-            dx += da0 * ox + da1 * oy + da2 * oz
-            dz += dc0 * ox + dc1 * oy + dc2 * oz
+        if (side, position) in self._rolling:
+            h = 1e-4
+            ahead = [q + h * dq for q, dq in zip(angles, angle_rates, strict=True)]
+            behind = [q - h * dq for q, dq in zip(angles, angle_rates, strict=True)]
+            xa, za = self.wheel_centre(pitch + h * pitch_rate, ahead, side, position)
+            xb, zb = self.wheel_centre(pitch - h * pitch_rate, behind, side, position)
+            return ((xa - xb) / (2 * h), (za - zb) / (2 * h),
+                    (self.carrier_pitch(pitch + h * pitch_rate, ahead, side, position)
+                     - self.carrier_pitch(pitch - h * pitch_rate, behind, side, position))
+                    / (2 * h))
+        vx = vz = 0.0
+        angle, rate = pitch, pitch_rate
+        for ox, oz, joint, sign in self._chains[side][position]:
+            dx, dz = rotate(ox, oz, angle)
+            vx += rate * dz
+            vz -= rate * dx
             if joint >= 0:
-                q, dq = sign * angles[joint], sign * angle_rates[joint]
-                cq, sq = math.cos(q), math.sin(q)
-                if about_x:  # R·Rx(q): columns 1 and 2 turn; R' = R'·Rx + R·Rx'·q̇
-                    a1, a2 = a1 * cq + a2 * sq, a2 * cq - a1 * sq
-                    c1, c2 = c1 * cq + c2 * sq, c2 * cq - c1 * sq
-                    da1, da2 = da1 * cq + da2 * sq + a2 * dq, da2 * cq - da1 * sq - a1 * dq
-                    dc1, dc2 = dc1 * cq + dc2 * sq + c2 * dq, dc2 * cq - dc1 * sq - c1 * dq
-                else:  # R·Ry(q): columns 0 and 2 turn
-                    a0, a2 = a0 * cq - a2 * sq, a0 * sq + a2 * cq
-                    c0, c2 = c0 * cq - c2 * sq, c0 * sq + c2 * cq
-                    da0, da2 = da0 * cq - da2 * sq - a2 * dq, da0 * sq + da2 * cq + a0 * dq
-                    dc0, dc2 = dc0 * cq - dc2 * sq - c2 * dq, dc0 * sq + dc2 * cq + c0 * dq
-        # world-aligned: rotate(x, z, pitch), whose rate adds pitch_rate·(z', −x')
-        wx, wz = rotate(x, z, pitch)
-        vx, vz = rotate(dx, dz, pitch)
-        return vx + pitch_rate * wz, vz - pitch_rate * wx
+                angle += sign * angles[joint]
+                rate += sign * angle_rates[joint]
+        return vx, vz, rate
 
     def carrier_pitch(self, pitch: float, angles: Sequence[float], side: str, position: str
                       ) -> float:

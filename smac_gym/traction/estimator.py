@@ -16,8 +16,8 @@ the URDF), β the body pitch and q the suspension angles.  Iagnemma & Dubowsky
 Rough Terrain*, Springer 2004, ch. 3) solve these rigid-link velocity
 constraints for the contact angles.  Here, per side, they are solved in the
 least-squares form: the body velocity v_B (two unknowns) is the point whose
-distance from each −ṗ_i is the wheel's rim speed, |v_B + ṗ_i|² = (r·ω_i)²
-(three equations, Gauss–Newton), and each γ_i is then the direction of v_B + ṗ_i.
+distance from each −ṗ_i is the wheel's rim speed, |v_B + ṗ_i| = r·ω_i (three
+equations, Gauss–Newton), and each γ_i is then the direction of v_B + ṗ_i.
 Where the three circles nearly coincide (the suspension does not move: level
 ground or a uniform slope) the problem is singular; a small pull towards a
 prior decides it: the last estimate, relaxing towards the body's own axis at
@@ -55,14 +55,8 @@ AXIS_PULL = 0.05
 #: A wheel whose speed misses the fitted rigid motion by more than this share of the
 #: side's mean speed slips: the tick's wheel speeds are not used (the prior stands in).
 SLIP_GATE = 0.3
-#: Gauss–Newton steps per update, at most, from the last estimate; they stop at a step
-#: shorter than `TOLERANCE` of the fastest wheel's speed.  Over traverses of the step
-#: and the hill half the ticks stop after four steps, nine in ten after six, and nine in
-#: ten end within 0.001° of the converged angles.  Capped at three steps, the step's RMSE
-#: (exact sensors) was 3–4° worse, of 18–19°; stopping at 1e-3, the closed loop of one
-#: noisy hill traverse in twelve (seed 4) fell into a wheel-speed oscillation.
+#: Gauss–Newton iterations per update.
 ITERATIONS = 8
-TOLERANCE = 1e-4
 
 
 class ContactAngleEstimator:
@@ -86,6 +80,19 @@ class ContactAngleEstimator:
         """(6,) rad, in `WHEEL_ORDER`: the latest estimate."""
         self._velocity: dict[str, tuple[float, float] | None] = dict.fromkeys(SIDES)
 
+    def rates(self, pitch: float, pitch_rate: float, angles: Sequence[float],
+              angle_rates: Sequence[float], side: str) -> tuple[list[tuple[float, float]],
+                                                                list[float]]:
+        """Per wheel of ``side`` (front, middle, rear): d/dt of its centre relative to the body
+        (world-aligned x, z, m/s) and of its carrier's pitch (rad/s)."""
+        centres, carriers = [], []
+        for position in WHEEL_POSITIONS:
+            vx, vz, carrier = self.kinematics.wheel_centre_rate(
+                pitch, pitch_rate, angles, angle_rates, side, position)
+            centres.append((vx, vz))
+            carriers.append(carrier)
+        return centres, carriers
+
     def update(self, pitch: float, pitch_rate: float, angles: Sequence[float],
                angle_rates: Sequence[float], motor_speeds: Sequence[float]) -> NDArray[np.float64]:
         """One estimate from one control tick's readings; returns `contact_angles`.
@@ -97,82 +104,70 @@ class ContactAngleEstimator:
             angle_rates: their rates, rad/s.
             motor_speeds: (6,) wheel motor speeds (encoders), rad/s, in `WHEEL_ORDER`.
         """
-        # plain floats: the arithmetic below is scalar, where numpy's per-call cost dominates
-        angles = np.asarray(angles, dtype=np.float64).tolist()
-        angle_rates = np.asarray(angle_rates, dtype=np.float64).tolist()
-        motors = np.asarray(motor_speeds, dtype=np.float64).tolist()
-        estimate = self.contact_angles.tolist()
+        angles, angle_rates = [float(a) for a in angles], [float(a) for a in angle_rates]
+        motors = [float(m) for m in motor_speeds]
         for side in SIDES:
             wheels = self._wheels[side]
-            rates = self.kinematics.wheel_centre_rates(pitch, pitch_rate, angles, angle_rates,
-                                                       side)
+            centre_rates, carrier_rates = self.rates(pitch, pitch_rate, angles, angle_rates, side)
             # the rim speed relative to the ground: motor plus carrier (a pitch-down turn of
             # the carrier rolls the wheel forward, as the motor's positive turn does)
-            rim = [self.radius * (motors[k] + carrier) for k, (_, _, carrier)
-                   in zip(wheels, rates, strict=True)]
-            speed = (rim[0] + rim[1] + rim[2]) / 3.0
+            rim = [self.radius * (motors[k] + c) for k, c in zip(wheels, carrier_rates,
+                                                                  strict=True)]
+            speed = sum(rim) / 3.0
             if abs(speed) < REST_SPEED:
                 continue  # at rest: nothing observable, the last estimate stands
             # the prior: the last estimate, drawn a little towards the body's axis at the
             # wheels' mean speed (what a rigid rover does on ground the suspension does not
             # feel: level or a uniform slope)
-            axis_x, axis_z = speed * math.cos(pitch), -speed * math.sin(pitch)
+            axis = (speed * math.cos(pitch), -speed * math.sin(pitch))
             last = self._velocity[side]
-            prior = (axis_x, axis_z) if last is None else (
-                last[0] + AXIS_PULL * (axis_x - last[0]), last[1] + AXIS_PULL * (axis_z - last[1]))
+            prior = axis if last is None else (last[0] + AXIS_PULL * (axis[0] - last[0]),
+                                               last[1] + AXIS_PULL * (axis[1] - last[1]))
             # where the wheels slip (no rigid motion fits them), the prior: the estimate
             # relaxes towards the body's axis instead of holding a value slip may have spoilt
-            vx, vz = self._solve(rates, rim, prior) or prior
-            if vx * axis_x + vz * axis_z <= 0.0:
+            vx, vz = self._solve(centre_rates, rim, prior) or prior
+            if vx * axis[0] + vz * axis[1] <= 0.0:
                 # the body moving against its wheels: the mirror solution of the singular
                 # case, a trap the weak prior cannot pull it out of; restart from the axis
-                vx, vz = axis_x, axis_z
+                vx, vz = axis
             self._velocity[side] = (vx, vz)
             direction = -1.0 if speed < 0.0 else 1.0  # reversing: the tangents point backwards
-            for k, (px, pz, _) in zip(wheels, rates, strict=True):
-                along = direction * (vx + px)
+            for k, (px, pz) in zip(wheels, centre_rates, strict=True):
+                along, up = direction * (vx + px), direction * (vz + pz)
                 if along > 0.0:  # a centre moving against its wheels' travel: not a ground angle
-                    estimate[k] = math.atan2(direction * (vz + pz), along)
-        self.contact_angles[:] = estimate
+                    self.contact_angles[k] = math.atan2(up, along)
         return self.contact_angles
 
     @staticmethod
-    def _solve(rates: list[tuple[float, float, float]], rim: list[float],
+    def _solve(centre_rates: list[tuple[float, float]], rim: list[float],
                prior: tuple[float, float]) -> tuple[float, float] | None:
-        """The body velocity v with |v + ṗ_i|² closest to rim_i², pulled towards ``prior``.
+        """The body velocity v with |v + ṗ_i| closest to |rim_i|, pulled towards ``prior``.
 
-        ``rates``: per wheel, ṗ_i (x, z, m/s) and its carrier's pitch rate (unused here).
-        Gauss–Newton on the squared equations f_i(v) = |v + ṗ_i|² − rim_i², in
-        plain floats: polynomials in v, so a step takes no square root or
-        division per wheel (their differences are even linear in v, as in
-        linear trilateration).  The prior weighs `PRIOR_WEIGHT` against a
-        wheel's equation, in the distances' units.  Steps are no longer than
-        the fastest wheel's speed.  ``None`` where no-slip rolling does not
-        explain the wheels (slip breaks the model's premise): a wheel's
-        distance off by more than `SLIP_GATE` of the side's mean speed; a
-        solution beyond three times the fastest wheel's speed is dropped for
-        the prior.
+        Gauss–Newton on the 2×2 normal equations, in plain floats, its steps no
+        longer than the fastest wheel's speed.  ``None`` where no-slip rolling
+        does not explain the wheels (slip breaks the model's premise): a wheel's
+        residual beyond `SLIP_GATE` of the side's mean speed; a solution beyond
+        three times the fastest wheel's speed is dropped for the prior.
         """
-        wheels = [(px, pz, s * s) for (px, pz, _), s in zip(rates, rim, strict=True)]
-        reach = max(abs(rim[0]), abs(rim[1]), abs(rim[2]), REST_SPEED)
-        # f_i's gradient is 2·(v + ṗ_i), 2·reach times a distance's; the normal equations,
-        # halved: (Σ u uᵀ + w·I) step = −½·Σ u f + w·(prior − v), with u = v + ṗ_i
-        weight = PRIOR_WEIGHT * reach * reach
-        tolerance = TOLERANCE * reach
-        prior_x, prior_z = prior
         vx, vz = prior
+        weight = PRIOR_WEIGHT
+        reach = max(max(abs(s) for s in rim), REST_SPEED)
+        tolerance = 1e-9 * reach
         for _ in range(ITERATIONS):
+            # normal equations (JᵀJ + w·I) step = −(Jᵀr + w·(v − prior))
             a11 = a12 = a22 = weight
-            b1 = weight * (prior_x - vx)
-            b2 = weight * (prior_z - vz)
-            for px, pz, square in wheels:
-                ux, uz = vx + px, vz + pz
-                half = 0.5 * (ux * ux + uz * uz - square)
-                a11 += ux * ux
-                a12 += ux * uz
-                a22 += uz * uz
-                b1 -= ux * half
-                b2 -= uz * half
+            b1 = -weight * (vx - prior[0])
+            b2 = -weight * (vz - prior[1])
+            for (px, pz), s in zip(centre_rates, rim, strict=True):
+                ox, oz = vx + px, vz + pz
+                length = math.hypot(ox, oz) or 1e-9
+                jx, jz = ox / length, oz / length
+                residual = length - abs(s)
+                a11 += jx * jx
+                a12 += jx * jz
+                a22 += jz * jz
+                b1 -= jx * residual
+                b2 -= jz * residual
             det = a11 * a22 - a12 * a12
             dx = (a22 * b1 - a12 * b2) / det
             dz = (a11 * b2 - a12 * b1) / det
@@ -180,12 +175,12 @@ class ContactAngleEstimator:
             if step > reach:  # a trust region: no step longer than the wheels' speed
                 dx, dz = dx * reach / step, dz * reach / step
             vx, vz = vx + dx, vz + dz
-            if step < tolerance:
+            if abs(dx) + abs(dz) < tolerance:
                 break
         if not math.hypot(vx, vz) <= 3.0 * reach:  # lost (or NaN): keep the prior
             return prior
-        gate = SLIP_GATE * abs(rim[0] + rim[1] + rim[2]) / 3.0
-        for (px, pz, _), s in zip(rates, rim, strict=True):
+        gate = SLIP_GATE * abs(sum(rim)) / 3.0
+        for (px, pz), s in zip(centre_rates, rim, strict=True):
             if abs(math.hypot(vx + px, vz + pz) - abs(s)) > gate:
                 return None
         return vx, vz

@@ -62,54 +62,6 @@ def test_planar_kinematics_agree_with_the_urdf_forward_kinematics(rover):
             np.testing.assert_allclose(fast[side][1], rear, atol=1e-12)
 
 
-@pytest.mark.parametrize("rover", ["rocker_bogie", "crab"])
-def test_wheel_centre_rates_are_the_derivatives_of_the_wheel_centres(rover):
-    """The analytic rates (planar, and the CRAB's 3-D rolling bogie) against central
-    differences of `wheel_centre` and `carrier_pitch` along a random motion."""
-    geometry = RoverGeometry.from_urdf(urdf_path(rover))
-    kinematics = PlanarKinematics(geometry)
-    rng = np.random.default_rng(1)
-    h = 1e-6
-    for _ in range(20):
-        pitch, pitch_rate = rng.uniform(-0.3, 0.3), rng.uniform(-1.0, 1.0)
-        angles = rng.uniform(-0.4, 0.4, len(geometry.suspension_joints))
-        rates = rng.uniform(-1.0, 1.0, len(geometry.suspension_joints))
-        ahead, behind = list(angles + h * rates), list(angles - h * rates)
-        for side in SIDES:
-            analytic = kinematics.wheel_centre_rates(pitch, pitch_rate, list(angles),
-                                                     list(rates), side)
-            for position, (vx, vz, carrier) in zip(("front", "middle", "rear"), analytic,
-                                                    strict=True):
-                xa, za = kinematics.wheel_centre(pitch + h * pitch_rate, ahead, side, position)
-                xb, zb = kinematics.wheel_centre(pitch - h * pitch_rate, behind, side, position)
-                pitch_change = (kinematics.carrier_pitch(pitch + h * pitch_rate, ahead, side,
-                                                         position)
-                                - kinematics.carrier_pitch(pitch - h * pitch_rate, behind, side,
-                                                           position))
-                np.testing.assert_allclose([vx, vz, carrier],
-                                           [(xa - xb) / (2 * h), (za - zb) / (2 * h),
-                                            pitch_change / (2 * h)], atol=1e-7)
-
-
-def test_the_3d_chains_rate_covers_joints_about_x_and_y():
-    """`_centre_rate_3d` on a chain with both kinds of joint (the CRAB's has one about x)."""
-    chain = [(0.1, 0.2, -0.05, 0, True, 1.0), (0.15, -0.1, -0.08, 1, False, -1.0),
-             (-0.2, 0.05, -0.07, 2, True, -1.0), (0.05, 0.0, -0.1, -1, False, 1.0)]
-    rng = np.random.default_rng(2)
-    h = 1e-6
-    for _ in range(20):
-        pitch, pitch_rate = rng.uniform(-0.3, 0.3), rng.uniform(-1.0, 1.0)
-        angles, rates = rng.uniform(-0.5, 0.5, 3), rng.uniform(-1.0, 1.0, 3)
-        ahead = PlanarKinematics._centre_3d(pitch + h * pitch_rate, list(angles + h * rates),
-                                            chain)
-        behind = PlanarKinematics._centre_3d(pitch - h * pitch_rate, list(angles - h * rates),
-                                             chain)
-        np.testing.assert_allclose(
-            PlanarKinematics._centre_rate_3d(pitch, pitch_rate, list(angles), list(rates),
-                                             chain),
-            np.subtract(ahead, behind) / (2 * h), atol=1e-7)
-
-
 def test_links_come_from_the_urdf(kinematics):
     link = kinematics.links["left"]
     assert link.front_middle == pytest.approx(0.30)

@@ -131,7 +131,7 @@ def stratified_bootstrap_ci(
     rng = np.random.default_rng(0) if rng is None else rng
     runs, tasks = scores.shape
     picks = rng.integers(0, runs, size=(repetitions, runs, tasks))
-    samples = np.take_along_axis(scores[None, :, :].repeat(repetitions, 0), picks, axis=1)
+    samples = scores[picks, np.arange(tasks)]  # (repetitions, runs, tasks)
     values = np.array([statistic(sample) for sample in samples])
     tail = 100 * (1 - confidence) / 2
     return float(np.percentile(values, tail)), float(np.percentile(values, 100 - tail))

@@ -151,7 +151,8 @@ def main(argv: list[str] | None = None) -> int:
     (args.out / "summary.md").write_text(table)
     (args.out / "contact_angles.json").write_text(json.dumps(rows, indent=1) + "\n")
     (args.out / "run.json").write_text(json.dumps(run_record(
-        [Path(sys.executable).name, *sys.argv], started), indent=2) + "\n")
+        [Path(sys.executable).name, *sys.argv], started,
+        ("smac_gym", "pybullet", "numpy", "numba")), indent=2) + "\n")
     print(table)
     return 0
 

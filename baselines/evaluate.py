@@ -361,7 +361,7 @@ def main(argv: list[str] | None = None) -> None:
         "backend": args.backend,
         "batch": args.batch,
         "versions": {name: metadata.version(name) for name in
-                     ("smac_gym", "gymnasium", "pybullet", "numpy", "matplotlib")
+                     ("smac_gym", "gymnasium", "pybullet", "numpy", "numba", "matplotlib")
                      + (("stable_baselines3", "torch") if set(args.policies) & set(LEARNED)
                         else ())},
         "models": {f"{p}_{r}": str(model_folder(args, p, r)) for p in args.policies

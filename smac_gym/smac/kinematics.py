@@ -12,6 +12,10 @@ comes from the URDF through `RoverGeometry`; nothing is re-typed here.
 axis ±y: planar chains) and the CRAB (whose rear bogie rolls about x).  A
 suspension it cannot describe adds its own class with the members of
 `SuspensionKinematics`.
+
+`rotate`, `centre_3d` and `centre_rates` are plain Python that numba can also
+compile (``register_jitable``): the contact-angle estimator runs them compiled,
+everything else here as Python.
 """
 
 from __future__ import annotations
@@ -19,9 +23,11 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 import numpy as np
+from numba.extending import register_jitable
+from numpy.typing import NDArray
 
 from smac_gym.rover.geometry import SIDES, RoverGeometry, wheel_link
 
@@ -66,10 +72,126 @@ class SuspensionKinematics(Protocol):
         ...
 
 
+@register_jitable
 def rotate(x: float, z: float, angle: float) -> Vec2:
     """Rotate the planar vector (x, z) about +y by ``angle`` (rad; positive tips +x down)."""
     c, s = math.cos(angle), math.sin(angle)
     return x * c + z * s, -x * s + z * c
+
+
+class RatePlan(NamedTuple):
+    """One side's kinematics as arrays, for `centre_rates` (compiled, it takes no objects).
+
+    Attributes:
+        nodes: (n, 5) the side's planar chains as one tree, the links the wheels share
+            (rocker, bogie) once, parents first; per node: parent node or -1, joint origin
+            x and z (m), joint index or -1, axis sign.
+        ends: (3,) each wheel's (front, middle, rear) last node; -1 for a wheel below a
+            joint about ±x.
+        chains: (3, m, 6) the 3-D chains of the wheels below a joint about ±x (the rows
+            `centre_3d` takes), padded with rows that change nothing (no offset, no joint).
+    """
+
+    nodes: NDArray[np.float64]
+    ends: NDArray[np.int64]
+    chains: NDArray[np.float64]
+
+
+@register_jitable
+def centre_3d(pitch: float, angles: Sequence[float], chain: Sequence[Sequence[float]]) -> Vec2:
+    """World-aligned (x, z) of a wheel centre (m) at the end of a chain of joints about ±x
+    and ±y: `RoverGeometry.wheel_position` in plain floats (the rotation's rows a, b, c),
+    then turned by the ``pitch`` (rad).
+
+    ``chain``'s rows: joint origin x, y, z (m), joint index or -1, about x (true) or y,
+    axis sign.  Plain Python for `PlanarKinematics.wheel_centre`, compiled (numba's
+    ``register_jitable``) inside the contact-angle estimator.
+    """
+    x = y = z = 0.0
+    a0, a1, a2, b0, b1, b2, c0, c1, c2 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
+    for link in chain:
+        ox, oy, oz, joint, about_x, sign = link
+        x += a0 * ox + a1 * oy + a2 * oz
+        y += b0 * ox + b1 * oy + b2 * oz
+        z += c0 * ox + c1 * oy + c2 * oz
+        index = int(joint)
+        if index >= 0:
+            q = sign * angles[index]
+            cq, sq = math.cos(q), math.sin(q)
+            if about_x:  # R·Rx(q): columns 1 and 2 turn
+                a1, a2 = a1 * cq + a2 * sq, a2 * cq - a1 * sq
+                b1, b2 = b1 * cq + b2 * sq, b2 * cq - b1 * sq
+                c1, c2 = c1 * cq + c2 * sq, c2 * cq - c1 * sq
+            else:  # R·Ry(q): columns 0 and 2 turn
+                a0, a2 = a0 * cq - a2 * sq, a0 * sq + a2 * cq
+                b0, b2 = b0 * cq - b2 * sq, b0 * sq + b2 * cq
+                c0, c2 = c0 * cq - c2 * sq, c0 * sq + c2 * cq
+    return rotate(x, z, pitch)
+
+
+@register_jitable
+def centre_rates(nodes: NDArray[np.float64], ends: NDArray[np.int64], chains: NDArray[np.float64],
+                 pitch: float, pitch_rate: float, angles: NDArray[np.float64],
+                 angle_rates: NDArray[np.float64], out: NDArray[np.float64]) -> None:
+    """Fill ``out`` (3, 3): per wheel of a side (front, middle, rear), the rate of change of
+    its centre (m/s, x and z) and of the pitch of the link it turns on (rad/s).
+
+    For a planar chain, analytically: each origin rotated by its accumulated angle a
+    turns at ȧ, d/dt rotate(o, a) = ȧ·(z', −x') for the rotated (x', z'); the links
+    the wheels share are computed once.  A wheel below a joint about ±x, by a central
+    difference of `centre_3d`.  Compiled inside the contact-angle estimator (its hot
+    path); plain Python for `PlanarKinematics.side_centre_rates`.
+
+    Args:
+        nodes, ends, chains: the side's `RatePlan`.
+        pitch: body pitch, rad (positive nose down).
+        pitch_rate: its rate, rad/s.
+        angles: suspension angles, rad, in ``geometry.suspension_joints`` order.
+        angle_rates: their rates, rad/s.
+        out: (3, 3), written.
+    """
+    states = np.empty((len(nodes), 4))  # per node: vx, vz, angle, rate
+    for k in range(len(nodes)):
+        parent, ox, oz, joint, sign = nodes[k]
+        if parent < 0:
+            vx = vz = 0.0
+            angle, rate = pitch, pitch_rate
+        else:
+            vx, vz, angle, rate = states[int(parent)]
+        c, s = math.cos(angle), math.sin(angle)  # `rotate`, written out
+        vx += rate * (-ox * s + oz * c)
+        vz -= rate * (ox * c + oz * s)
+        if joint >= 0:
+            angle += sign * angles[int(joint)]
+            rate += sign * angle_rates[int(joint)]
+        states[k, 0], states[k, 1], states[k, 2], states[k, 3] = vx, vz, angle, rate
+    for wheel in range(3):
+        end = ends[wheel]
+        if end >= 0:
+            out[wheel, 0], out[wheel, 1], out[wheel, 2] = (states[end, 0], states[end, 1],
+                                                           states[end, 3])
+            continue
+        # below a joint about ±x: a central difference
+        chain = chains[wheel]
+        h = 1e-4
+        ahead, behind = angles + h * angle_rates, angles - h * angle_rates
+        pitch_ahead, pitch_behind = pitch + h * pitch_rate, pitch - h * pitch_rate
+        xa, za = centre_3d(pitch_ahead, ahead, chain)
+        xb, zb = centre_3d(pitch_behind, behind, chain)
+        turn = _chain_pitch(pitch_ahead, ahead, chain) - _chain_pitch(pitch_behind, behind, chain)
+        out[wheel, 0], out[wheel, 1], out[wheel, 2] = ((xa - xb) / (2 * h), (za - zb) / (2 * h),
+                                                       turn / (2 * h))
+
+
+@register_jitable
+def _chain_pitch(pitch: float, angles: NDArray[np.float64], chain: NDArray[np.float64]) -> float:
+    """`PlanarKinematics.carrier_pitch` from a `centre_3d` chain: β + Σ q over its joints
+    about ±y (a roll about x leaves the pitch unchanged, to first order)."""
+    for link in chain:
+        joint, about_x, sign = link[3], link[4], link[5]
+        if joint >= 0 and not about_x:
+            pitch += sign * angles[int(joint)]
+    return pitch
 
 
 class PlanarKinematics:
@@ -119,19 +241,19 @@ class PlanarKinematics:
                 self._chains[side][position] = links
                 if rolling:
                     self._rolling[(side, position)] = links_3d
-        self._rate_plans = {side: self._rate_plan(side) for side in SIDES}
+        #: per side, its kinematics as arrays, for `centre_rates`
+        self.rate_plans = {side: self._rate_plan(side) for side in SIDES}
         self.links = {side: self._side_links(side) for side in SIDES}
 
-    def _rate_plan(self, side: str) -> tuple[list[tuple[int, float, float, int, float]],
-                                             list[int]]:
-        """The side's planar chains as one tree, the links they share (rocker, bogie) once:
-        nodes ``(parent node or -1, origin x, origin z, joint index or -1, axis sign)``,
-        parents first, and each wheel's last node (-1 for a wheel below a joint about ±x)."""
+    def _rate_plan(self, side: str) -> RatePlan:
+        """The side's planar chains as one tree, the links they share (rocker, bogie) once,
+        and the 3-D chains of its wheels below a joint about ±x (`RatePlan`)."""
         nodes: list[tuple[int, float, float, int, float]] = []
         index: dict[tuple[tuple[float, float, int, float], ...], int] = {}
         ends = []
-        for position in WHEEL_POSITIONS:
-            if (side, position) in self._rolling:
+        chains = [self._rolling.get((side, position), []) for position in WHEEL_POSITIONS]
+        for position, chain_3d in zip(WHEEL_POSITIONS, chains, strict=True):
+            if chain_3d:
                 ends.append(-1)
                 continue
             chain = self._chains[side][position]
@@ -143,13 +265,18 @@ class PlanarKinematics:
                     nodes.append((parent, *chain[depth]))
                 parent = index[prefix]
             ends.append(parent)
-        return nodes, ends
+        padded = np.zeros((len(WHEEL_POSITIONS), max(map(len, chains)) or 1, 6))
+        padded[:, :, 3] = -1  # no joint
+        for rows, chain_3d in zip(padded, chains, strict=True):
+            if chain_3d:
+                rows[:len(chain_3d)] = chain_3d
+        return RatePlan(np.array(nodes, dtype=np.float64), np.array(ends, dtype=np.int64), padded)
 
     def wheel_centre(self, pitch: float, angles: Sequence[float], side: str, position: str) -> Vec2:
         """World-aligned (x, z) of a wheel centre relative to the body origin, m."""
         chain_3d = self._rolling.get((side, position))
         if chain_3d is not None:  # 3-D chain: the roll moves the wheel up or down
-            return self._centre_3d(pitch, angles, chain_3d)
+            return centre_3d(pitch, angles, chain_3d)
         x = z = 0.0
         angle = pitch
         for ox, oz, joint, sign in self._chains[side][position]:
@@ -160,40 +287,10 @@ class PlanarKinematics:
                 angle += sign * angles[joint]
         return x, z
 
-    @staticmethod
-    def _centre_3d(pitch: float, angles: Sequence[float],
-                   chain: list[tuple[float, float, float, int, bool, float]]) -> Vec2:
-        """`RoverGeometry.wheel_position` for a chain of joints about ±x and ±y, in plain
-        floats (the rotation's rows a, b, c), then turned by the pitch."""
-        x = y = z = 0.0
-        a0, a1, a2, b0, b1, b2, c0, c1, c2 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
-        for ox, oy, oz, joint, about_x, sign in chain:
-            x += a0 * ox + a1 * oy + a2 * oz
-            y += b0 * ox + b1 * oy + b2 * oz
-            z += c0 * ox + c1 * oy + c2 * oz
-            if joint >= 0:
-                q = sign * angles[joint]
-                cq, sq = math.cos(q), math.sin(q)
-                if about_x:  # R·Rx(q): columns 1 and 2 turn
-                    a1, a2 = a1 * cq + a2 * sq, a2 * cq - a1 * sq
-                    b1, b2 = b1 * cq + b2 * sq, b2 * cq - b1 * sq
-                    c1, c2 = c1 * cq + c2 * sq, c2 * cq - c1 * sq
-                else:  # R·Ry(q): columns 0 and 2 turn
-                    a0, a2 = a0 * cq - a2 * sq, a0 * sq + a2 * cq
-                    b0, b2 = b0 * cq - b2 * sq, b0 * sq + b2 * cq
-                    c0, c2 = c0 * cq - c2 * sq, c0 * sq + c2 * cq
-        return rotate(x, z, pitch)
-
     def side_centre_rates(self, pitch: float, pitch_rate: float, angles: Sequence[float],
-                          angle_rates: Sequence[float], side: str
-                          ) -> list[tuple[float, float, float]]:
-        """Per wheel of ``side`` (front, middle, rear): the rate of change of `wheel_centre`
-        (m/s, x and z) and of `carrier_pitch` (rad/s).
-
-        For a planar chain, analytically: each origin rotated by its accumulated
-        angle a turns at ȧ, d/dt rotate(o, a) = ȧ·(z', −x') for the rotated
-        (x', z'); the links the wheels share are computed once.  A wheel below a
-        joint about ±x, by a central difference.
+                          angle_rates: Sequence[float], side: str) -> NDArray[np.float64]:
+        """(3, 3): per wheel of ``side`` (front, middle, rear), the rate of change of
+        `wheel_centre` (m/s, x and z) and of `carrier_pitch` (rad/s); see `centre_rates`.
 
         Args:
             pitch: body pitch, rad (positive nose down).
@@ -202,49 +299,10 @@ class PlanarKinematics:
             angle_rates: their rates, rad/s.
             side: "left" or "right".
         """
-        nodes, ends = self._rate_plans[side]
-        states: list[tuple[float, float, float, float]] = []  # per node: vx, vz, angle, rate
-        cos, sin = math.cos, math.sin
-        for parent, ox, oz, joint, sign in nodes:
-            if parent < 0:
-                vx = vz = 0.0
-                angle, rate = pitch, pitch_rate
-            else:
-                vx, vz, angle, rate = states[parent]
-            c, s = cos(angle), sin(angle)  # `rotate`, written out: the estimator's hot path
-            vx += rate * (-ox * s + oz * c)
-            vz -= rate * (ox * c + oz * s)
-            if joint >= 0:
-                angle += sign * angles[joint]
-                rate += sign * angle_rates[joint]
-            states.append((vx, vz, angle, rate))
-        result = []
-        for position, end in zip(WHEEL_POSITIONS, ends, strict=True):
-            if end < 0:
-                result.append(self._rolling_centre_rate(pitch, pitch_rate, angles, angle_rates,
-                                                        side, position))
-            else:
-                vx, vz, _, rate = states[end]
-                result.append((vx, vz, rate))
-        return result
-
-    def _rolling_centre_rate(self, pitch: float, pitch_rate: float, angles: Sequence[float],
-                             angle_rates: Sequence[float], side: str, position: str
-                             ) -> tuple[float, float, float]:
-        """`side_centre_rates` for a wheel below a joint about ±x: a central difference."""
-        h = 1e-4
-        ahead, behind = [], []
-        for q, dq in zip(angles, angle_rates, strict=True):
-            step = h * dq
-            ahead.append(q + step)
-            behind.append(q - step)
-        pitch_ahead, pitch_behind = pitch + h * pitch_rate, pitch - h * pitch_rate
-        chain = self._rolling[(side, position)]
-        xa, za = self._centre_3d(pitch_ahead, ahead, chain)
-        xb, zb = self._centre_3d(pitch_behind, behind, chain)
-        return ((xa - xb) / (2 * h), (za - zb) / (2 * h),
-                (self.carrier_pitch(pitch_ahead, ahead, side, position)
-                 - self.carrier_pitch(pitch_behind, behind, side, position)) / (2 * h))
+        out = np.empty((len(WHEEL_POSITIONS), 3))
+        centre_rates(*self.rate_plans[side], pitch, pitch_rate, np.asarray(angles, dtype=float),
+                     np.asarray(angle_rates, dtype=float), out)
+        return out
 
     def carrier_pitch(self, pitch: float, angles: Sequence[float], side: str, position: str
                       ) -> float:

@@ -28,7 +28,8 @@ takes the prior for the body velocity, the suspension's rates still used.  At
 rest nothing is observable and the last estimate is held: the method's known
 blind spot.
 
-numpy only; no PyBullet, no env.  The same code serves both rovers.
+numpy and numba only (the update is compiled: `_update`); no PyBullet, no env.
+The same code serves both rovers.
 """
 
 from __future__ import annotations
@@ -37,10 +38,12 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+from numba import njit
+from numba.extending import register_jitable
 from numpy.typing import NDArray
 
 from smac_gym.rover.geometry import SIDES, WHEEL_ORDER, RoverGeometry
-from smac_gym.smac.kinematics import WHEEL_POSITIONS, PlanarKinematics
+from smac_gym.smac.kinematics import WHEEL_POSITIONS, PlanarKinematics, centre_rates
 
 #: Below this mean rim speed of a side's wheels (m/s) the side is at rest: its
 #: contact angles are not observable and the last estimate is held.
@@ -59,13 +62,6 @@ SLIP_GATE = 0.3
 ITERATIONS = 8
 
 
-def _floats(values: Sequence[float]) -> list[float]:
-    """``values`` as a list of Python floats (numpy's `tolist` where it can: it is faster)."""
-    if isinstance(values, np.ndarray) and values.dtype == np.float64:
-        return values.tolist()
-    return [float(v) for v in values]
-
-
 class ContactAngleEstimator:
     """Contact angles of the six wheels from pitch, suspension angles, their rates and encoders.
 
@@ -77,15 +73,25 @@ class ContactAngleEstimator:
         self.geometry = geometry
         self.kinematics = PlanarKinematics(geometry)
         self.radius = geometry.wheel_radius
-        self._wheels = {side: [WHEEL_ORDER.index(f"{position}_{side}")
-                               for position in WHEEL_POSITIONS] for side in SIDES}
+        # both sides' `RatePlan`s stacked (the node trees padded to one length with nodes
+        # no wheel ends at), and each side's wheels in `WHEEL_ORDER`: arrays, for `_update`
+        plans = [self.kinematics.rate_plans[side] for side in SIDES]
+        count = max(len(plan.nodes) for plan in plans)
+        spare = (-1.0, 0.0, 0.0, -1.0, 0.0)  # a node on the body, no joint: unused
+        self._nodes = np.stack([np.vstack([plan.nodes] + [spare] * (count - len(plan.nodes)))
+                                for plan in plans])
+        self._ends = np.stack([plan.ends for plan in plans])
+        self._chains = np.stack([plan.chains for plan in plans])
+        self._wheels = np.array([[WHEEL_ORDER.index(f"{position}_{side}")
+                                  for position in WHEEL_POSITIONS] for side in SIDES])
         self.reset()
 
     def reset(self) -> None:
         """Forget the estimate: level ground, the body at rest."""
         self.contact_angles = np.zeros(len(WHEEL_ORDER))
         """(6,) rad, in `WHEEL_ORDER`: the latest estimate."""
-        self._velocity: dict[str, tuple[float, float] | None] = dict.fromkeys(SIDES)
+        # per side (`SIDES`), the last body velocity (vx, vz), m/s; NaN: none yet
+        self._velocity = np.full((len(SIDES), 2), np.nan)
 
     def update(self, pitch: float, pitch_rate: float, angles: Sequence[float],
                angle_rates: Sequence[float], motor_speeds: Sequence[float]) -> NDArray[np.float64]:
@@ -98,97 +104,133 @@ class ContactAngleEstimator:
             angle_rates: their rates, rad/s.
             motor_speeds: (6,) wheel motor speeds (encoders), rad/s, in `WHEEL_ORDER`.
         """
-        # plain floats, and each side's three wheels written out: the update runs every
-        # tick, and Python's per-element overheads would be most of its cost
-        angles, angle_rates, motors = _floats(angles), _floats(angle_rates), _floats(motor_speeds)
-        radius = self.radius
-        cos_pitch, sin_pitch = math.cos(pitch), math.sin(pitch)
-        for side in SIDES:
-            front, middle, rear = self._wheels[side]
-            rates = self.kinematics.side_centre_rates(pitch, pitch_rate, angles, angle_rates, side)
-            (_, _, c0), (_, _, c1), (_, _, c2) = rates
-            # the rim speed relative to the ground: motor plus carrier (a pitch-down turn of
-            # the carrier rolls the wheel forward, as the motor's positive turn does)
-            rim = (radius * (motors[front] + c0), radius * (motors[middle] + c1),
-                   radius * (motors[rear] + c2))
-            speed = (rim[0] + rim[1] + rim[2]) / 3.0
-            if abs(speed) < REST_SPEED:
-                continue  # at rest: nothing observable, the last estimate stands
-            # the prior: the last estimate, drawn a little towards the body's axis at the
-            # wheels' mean speed (what a rigid rover does on ground the suspension does not
-            # feel: level or a uniform slope)
-            axis = (speed * cos_pitch, -speed * sin_pitch)
-            last = self._velocity[side]
-            prior = axis if last is None else (last[0] + AXIS_PULL * (axis[0] - last[0]),
-                                               last[1] + AXIS_PULL * (axis[1] - last[1]))
-            # where the wheels slip (no rigid motion fits them), the prior: the estimate
-            # relaxes towards the body's axis instead of holding a value slip may have spoilt
-            vx, vz = self._solve(rates, rim, prior) or prior
-            if vx * axis[0] + vz * axis[1] <= 0.0:
-                # the body moving against its wheels: the mirror solution of the singular
-                # case, a trap the weak prior cannot pull it out of; restart from the axis
-                vx, vz = axis
-            self._velocity[side] = (vx, vz)
-            direction = -1.0 if speed < 0.0 else 1.0  # reversing: the tangents point backwards
-            for k, (px, pz, _) in zip((front, middle, rear), rates, strict=True):
-                along, up = direction * (vx + px), direction * (vz + pz)
-                if along > 0.0:  # a centre moving against its wheels' travel: not a ground angle
-                    self.contact_angles[k] = math.atan2(up, along)
+        _update(self._nodes, self._ends, self._chains, self._wheels, self.radius, float(pitch),
+                float(pitch_rate), np.asarray(angles, dtype=np.float64),
+                np.asarray(angle_rates, dtype=np.float64),
+                np.asarray(motor_speeds, dtype=np.float64), self._velocity, self.contact_angles)
         return self.contact_angles
 
-    @staticmethod
-    def _solve(rates: Sequence[tuple[float, float, float]], rim: tuple[float, float, float],
-               prior: tuple[float, float]) -> tuple[float, float] | None:
-        """The body velocity v with |v + ṗ_i| closest to |rim_i|, pulled towards ``prior``.
 
-        ``rates`` are the three wheels' `PlanarKinematics.side_centre_rates` (ṗ_i's x and z,
-        then the carrier's rate, unused here).
+@njit(cache=True)
+def _update(nodes: NDArray[np.float64], ends: NDArray[np.int64], chains: NDArray[np.float64],
+            wheels: NDArray[np.int64], radius: float, pitch: float, pitch_rate: float,
+            angles: NDArray[np.float64], angle_rates: NDArray[np.float64],
+            motors: NDArray[np.float64], velocity: NDArray[np.float64],
+            contact_angles: NDArray[np.float64]) -> None:
+    """`ContactAngleEstimator.update`, compiled (numba): ``contact_angles`` (rad) and each
+    side's body ``velocity`` (m/s; NaN: none yet) in place.
 
-        Gauss–Newton on the 2×2 normal equations, in plain floats, its steps no
-        longer than the fastest wheel's speed.  ``None`` where no-slip rolling
-        does not explain the wheels (slip breaks the model's premise): a wheel's
-        residual beyond `SLIP_GATE` of the side's mean speed; a solution beyond
-        three times the fastest wheel's speed is dropped for the prior.
-        """
-        # the side's three wheels written out: this loop is most of the update's cost
-        (p0x, p0z, _), (p1x, p1z, _), (p2x, p2z, _) = rates
-        s0, s1, s2 = abs(rim[0]), abs(rim[1]), abs(rim[2])
-        qx, qz = prior
-        vx, vz = prior
-        weight = PRIOR_WEIGHT
-        reach = max(max(s0, s1, s2), REST_SPEED)
-        tolerance = 1e-9 * reach
-        hypot = math.hypot
-        for _ in range(ITERATIONS):
-            # normal equations (JᵀJ + w·I) step = −(Jᵀr + w·(v − prior)), J's rows the
-            # unit vectors along v + ṗ_i, r the residuals |v + ṗ_i| − |rim_i|
-            ox, oz = vx + p0x, vz + p0z
-            length = hypot(ox, oz) or 1e-9
-            j0x, j0z, r0 = ox / length, oz / length, length - s0
-            ox, oz = vx + p1x, vz + p1z
-            length = hypot(ox, oz) or 1e-9
-            j1x, j1z, r1 = ox / length, oz / length, length - s1
-            ox, oz = vx + p2x, vz + p2z
-            length = hypot(ox, oz) or 1e-9
-            j2x, j2z, r2 = ox / length, oz / length, length - s2
-            a11 = weight + j0x * j0x + j1x * j1x + j2x * j2x
-            a12 = weight + j0x * j0z + j1x * j1z + j2x * j2z
-            a22 = weight + j0z * j0z + j1z * j1z + j2z * j2z
-            b1 = -weight * (vx - qx) - j0x * r0 - j1x * r1 - j2x * r2
-            b2 = -weight * (vz - qz) - j0z * r0 - j1z * r1 - j2z * r2
-            det = a11 * a22 - a12 * a12
-            dx = (a22 * b1 - a12 * b2) / det
-            dz = (a11 * b2 - a12 * b1) / det
-            step = hypot(dx, dz)
-            if step > reach:  # a trust region: no step longer than the wheels' speed
-                dx, dz = dx * reach / step, dz * reach / step
-            vx, vz = vx + dx, vz + dz
-            if abs(dx) + abs(dz) < tolerance:
-                break
-        if not hypot(vx, vz) <= 3.0 * reach:  # lost (or NaN): keep the prior
-            return prior
-        gate = SLIP_GATE * abs(rim[0] + rim[1] + rim[2]) / 3.0
-        if (abs(hypot(vx + p0x, vz + p0z) - s0) > gate or abs(hypot(vx + p1x, vz + p1z) - s1) > gate
-                or abs(hypot(vx + p2x, vz + p2z) - s2) > gate):
-            return None
-        return vx, vz
+    The update runs every tick; in Python, the interpreter's overheads were several
+    times the arithmetic.  One call per tick, arrays only: the call itself, made after
+    a physics step has emptied the CPU's caches, costs as much as the work.
+    ``_update.py_func`` is the same code run as Python.  numba's cache follows this
+    file only: after editing the compiled functions of `smac_gym.smac.kinematics`,
+    delete ``smac_gym/traction/__pycache__`` (the tests catch a stale cache).
+    """
+    rates = np.empty((3, 3))
+    for side in range(len(wheels)):
+        centre_rates(nodes[side], ends[side], chains[side], pitch, pitch_rate, angles,
+                     angle_rates, rates)
+        _update_side(rates, wheels[side], radius, pitch, motors, velocity[side], contact_angles)
+
+
+@register_jitable
+def _update_side(rates: NDArray[np.float64], wheels: NDArray[np.int64], radius: float,
+                 pitch: float, motors: NDArray[np.float64], velocity: NDArray[np.float64],
+                 contact_angles: NDArray[np.float64]) -> None:
+    """One side of `_update`, given its wheels' `centre_rates`."""
+    # the rim speed relative to the ground: motor plus carrier (a pitch-down turn of
+    # the carrier rolls the wheel forward, as the motor's positive turn does)
+    rim0 = radius * (motors[wheels[0]] + rates[0, 2])
+    rim1 = radius * (motors[wheels[1]] + rates[1, 2])
+    rim2 = radius * (motors[wheels[2]] + rates[2, 2])
+    speed = (rim0 + rim1 + rim2) / 3.0
+    if abs(speed) < REST_SPEED:
+        return  # at rest: nothing observable, the last estimate stands
+    # the prior: the last estimate, drawn a little towards the body's axis at the
+    # wheels' mean speed (what a rigid rover does on ground the suspension does not
+    # feel: level or a uniform slope)
+    axis_x, axis_z = speed * math.cos(pitch), -speed * math.sin(pitch)
+    if math.isnan(velocity[0]):
+        prior_x, prior_z = axis_x, axis_z
+    else:
+        prior_x = velocity[0] + AXIS_PULL * (axis_x - velocity[0])
+        prior_z = velocity[1] + AXIS_PULL * (axis_z - velocity[1])
+    # where the wheels slip (no rigid motion fits them), the prior: the estimate
+    # relaxes towards the body's axis instead of holding a value slip may have spoilt
+    fits, vx, vz = _solve(rates, rim0, rim1, rim2, prior_x, prior_z)
+    if not fits:
+        vx, vz = prior_x, prior_z
+    if vx * axis_x + vz * axis_z <= 0.0:
+        # the body moving against its wheels: the mirror solution of the singular
+        # case, a trap the weak prior cannot pull it out of; restart from the axis
+        vx, vz = axis_x, axis_z
+    velocity[0], velocity[1] = vx, vz
+    direction = -1.0 if speed < 0.0 else 1.0  # reversing: the tangents point backwards
+    for wheel in range(3):
+        along, up = direction * (vx + rates[wheel, 0]), direction * (vz + rates[wheel, 1])
+        if along > 0.0:  # a centre moving against its wheels' travel: not a ground angle
+            contact_angles[wheels[wheel]] = math.atan2(up, along)
+
+
+@register_jitable
+def _length(x: float, z: float) -> float:
+    """|(x, z)|; written out, not `math.hypot`, so that compiled and Python runs agree to
+    the bit (numba's hypot and CPython's round differently)."""
+    return math.sqrt(x * x + z * z)
+
+
+@register_jitable
+def _solve(rates: NDArray[np.float64], rim0: float, rim1: float, rim2: float,
+           prior_x: float, prior_z: float) -> tuple[bool, float, float]:
+    """The body velocity v with |v + ṗ_i| closest to |rim_i|, pulled towards the prior.
+
+    ``rates`` are the three wheels' `centre_rates` (ṗ_i's x and z, then the
+    carrier's rate, unused here).  Returns ``(fits, vx, vz)``.
+
+    Gauss–Newton on the 2×2 normal equations, its steps no longer than the
+    fastest wheel's speed.  ``fits`` is false where no-slip rolling does not
+    explain the wheels (slip breaks the model's premise): a wheel's residual
+    beyond `SLIP_GATE` of the side's mean speed; a solution beyond three times
+    the fastest wheel's speed is dropped for the prior.
+    """
+    p0x, p0z, p1x, p1z, p2x, p2z = (rates[0, 0], rates[0, 1], rates[1, 0], rates[1, 1],
+                                    rates[2, 0], rates[2, 1])
+    s0, s1, s2 = abs(rim0), abs(rim1), abs(rim2)
+    vx, vz = prior_x, prior_z
+    weight = PRIOR_WEIGHT
+    reach = max(max(s0, s1, s2), REST_SPEED)
+    tolerance = 1e-9 * reach
+    for _ in range(ITERATIONS):
+        # normal equations (JᵀJ + w·I) step = −(Jᵀr + w·(v − prior)), J's rows the
+        # unit vectors along v + ṗ_i, r the residuals |v + ṗ_i| − |rim_i|
+        ox, oz = vx + p0x, vz + p0z
+        length = _length(ox, oz) or 1e-9
+        j0x, j0z, r0 = ox / length, oz / length, length - s0
+        ox, oz = vx + p1x, vz + p1z
+        length = _length(ox, oz) or 1e-9
+        j1x, j1z, r1 = ox / length, oz / length, length - s1
+        ox, oz = vx + p2x, vz + p2z
+        length = _length(ox, oz) or 1e-9
+        j2x, j2z, r2 = ox / length, oz / length, length - s2
+        a11 = weight + j0x * j0x + j1x * j1x + j2x * j2x
+        a12 = weight + j0x * j0z + j1x * j1z + j2x * j2z
+        a22 = weight + j0z * j0z + j1z * j1z + j2z * j2z
+        b1 = -weight * (vx - prior_x) - j0x * r0 - j1x * r1 - j2x * r2
+        b2 = -weight * (vz - prior_z) - j0z * r0 - j1z * r1 - j2z * r2
+        det = a11 * a22 - a12 * a12
+        dx = (a22 * b1 - a12 * b2) / det
+        dz = (a11 * b2 - a12 * b1) / det
+        step = _length(dx, dz)
+        if step > reach:  # a trust region: no step longer than the wheels' speed
+            dx, dz = dx * reach / step, dz * reach / step
+        vx, vz = vx + dx, vz + dz
+        if abs(dx) + abs(dz) < tolerance:
+            break
+    if not _length(vx, vz) <= 3.0 * reach:  # lost (or NaN): keep the prior
+        return True, prior_x, prior_z
+    gate = SLIP_GATE * abs(rim0 + rim1 + rim2) / 3.0
+    slips = (abs(_length(vx + p0x, vz + p0z) - s0) > gate
+             or abs(_length(vx + p1x, vz + p1z) - s1) > gate
+             or abs(_length(vx + p2x, vz + p2z) - s2) > gate)
+    return not slips, vx, vz

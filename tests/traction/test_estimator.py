@@ -8,6 +8,7 @@ import pytest
 from smac_gym.rover.assets import urdf_path
 from smac_gym.rover.geometry import SIDES, WHEEL_ORDER, RoverGeometry
 from smac_gym.smac.kinematics import WHEEL_POSITIONS, PlanarKinematics
+from smac_gym.traction import estimator as estimator_module
 from smac_gym.traction.estimator import ContactAngleEstimator
 
 ROVERS = ("rocker_bogie", "crab")
@@ -132,3 +133,23 @@ def test_side_centre_rates_are_the_wheel_centres_derivatives(rover):
                 np.testing.assert_allclose((vx, vz, carrier), (*centre / (2 * h), turn / (2 * h)),
                                            atol=1e-6)
                 assert abs(vx) + abs(vz) > 1e-4  # the suspension moves: not a trivial zero
+
+
+@pytest.mark.parametrize("rover", ROVERS)
+def test_the_compiled_update_is_its_python_to_the_bit(rover):
+    """numba's `_update` against the same code run as Python (``py_func``), on noisy
+    readings: a stale compile cache or a compiler that rounds differently fails here."""
+    geometry = RoverGeometry.from_urdf(urdf_path(rover))
+    kinematics = PlanarKinematics(geometry)
+    compiled, python = ContactAngleEstimator(geometry), ContactAngleEstimator(geometry)
+    joints = len(geometry.suspension_joints)
+    noise = np.random.default_rng(0)
+    for t in np.arange(0.0, 6.0, 0.05):
+        pitch, pitch_rate, angles, rates, motors = truth(kinematics, t, joints)[0]
+        rates = rates + noise.normal(0.0, 0.05, joints)
+        motors = motors * (1.0 + noise.normal(0.0, 0.2, 6))  # some ticks slip past the gate
+        expected = compiled.update(pitch, pitch_rate, angles, rates, motors)
+        estimator_module._update.py_func(
+            python._nodes, python._ends, python._chains, python._wheels, python.radius, pitch,
+            pitch_rate, angles, rates, motors, python._velocity, python.contact_angles)
+        np.testing.assert_array_equal(python.contact_angles, expected)

@@ -73,6 +73,7 @@ class ContactAngleEstimator:
         self.geometry = geometry
         self.kinematics = PlanarKinematics(geometry)
         self.radius = geometry.wheel_radius
+        self._joints = (len(geometry.suspension_joints),)  # the angles' shape
         # both sides' `RatePlan`s stacked (the node trees padded to one length with nodes
         # no wheel ends at), and each side's wheels in `WHEEL_ORDER`: arrays, for `_update`
         plans = [self.kinematics.rate_plans[side] for side in SIDES]
@@ -103,11 +104,22 @@ class ContactAngleEstimator:
             angles: suspension angles, rad, in ``geometry.suspension_joints`` order.
             angle_rates: their rates, rad/s.
             motor_speeds: (6,) wheel motor speeds (encoders), rad/s, in `WHEEL_ORDER`.
+
+        Raises:
+            ValueError: an input of the wrong length (the compiled code does not check
+                its indices).
         """
+        angles = np.asarray(angles, dtype=np.float64)
+        angle_rates = np.asarray(angle_rates, dtype=np.float64)
+        motors = np.asarray(motor_speeds, dtype=np.float64)
+        joints = self._joints
+        if angles.shape != joints or angle_rates.shape != joints or motors.shape != (6,):
+            raise ValueError(f"expected {joints[0]} suspension angles, {joints[0]} rates and 6 "
+                             f"motor speeds, got shapes {angles.shape}, {angle_rates.shape} "
+                             f"and {motors.shape}")
         _update(self._nodes, self._ends, self._chains, self._wheels, self.radius, float(pitch),
-                float(pitch_rate), np.asarray(angles, dtype=np.float64),
-                np.asarray(angle_rates, dtype=np.float64),
-                np.asarray(motor_speeds, dtype=np.float64), self._velocity, self.contact_angles)
+                float(pitch_rate), angles, angle_rates, motors, self._velocity,
+                self.contact_angles)
         return self.contact_angles
 
 

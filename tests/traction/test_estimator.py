@@ -153,3 +153,13 @@ def test_the_compiled_update_is_its_python_to_the_bit(rover):
             python._nodes, python._ends, python._chains, python._wheels, python.radius, pitch,
             pitch_rate, angles, rates, motors, python._velocity, python.contact_angles)
         np.testing.assert_array_equal(python.contact_angles, expected)
+
+
+def test_readings_of_the_wrong_length_are_refused():
+    geometry = RoverGeometry.from_urdf(urdf_path("crab"))
+    estimator = ContactAngleEstimator(geometry)
+    joints = len(geometry.suspension_joints)
+    with pytest.raises(ValueError, match="suspension angles"):
+        estimator.update(0.0, 0.0, np.zeros(joints - 1), np.zeros(joints), np.ones(6))
+    with pytest.raises(ValueError, match="6 motor speeds"):
+        estimator.update(0.0, 0.0, np.zeros(joints), np.zeros(joints), np.ones(4))

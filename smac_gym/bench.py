@@ -4,10 +4,13 @@ Measures, in one run on one machine (timings are meant to be compared as
 ratios, machines are noisy):
 
 * ``physics_steps_per_s``: bare ``stepSimulation`` calls in the environment's
-  own world, the wheels turning at the uniform speed over the ``step`` course;
+  own world, the rover rolling over the ``step`` course (the wheel servos'
+  torques, which `RoverSim.run` sets before each physics step, are not set:
+  this is PyBullet's own cost);
 * ``env_steps_per_s``: ``env.step`` with `UniformSpeedPolicy` on the same
   traverse; ``env_step_over_physics`` is one env step's time divided by
-  ``substeps`` bare physics steps (target ≤ 1.10);
+  ``substeps`` bare physics steps (target ≤ 1.10: the servos, the state and
+  the sensors together within a tenth of the physics);
 * ``real_time_factor``: simulated seconds per wall-clock second (target ≥ 15);
 * ``reset_ms``: median ``reset()`` on an unchanged course (target ≤ 5 ms);
 * ``reset_new_terrain_ms``: median ``reset()`` that swaps the course;
@@ -55,7 +58,7 @@ from smac_gym.policies import ContactAnglePolicy, SMACPolicy, UniformSpeedPolicy
 from smac_gym.rover.assets import urdf_path
 from smac_gym.rover.geometry import RoverGeometry
 from smac_gym.rover.ground import Ground
-from smac_gym.rover.sim import TRACK_COLUMN_SPACING, TRACK_COLUMNS, RoverSim
+from smac_gym.rover.sim import SIM_HZ, TRACK_COLUMN_SPACING, TRACK_COLUMNS, RoverSim
 from smac_gym.rover.terrain import COURSE_X, RESOLUTION, Terrain
 
 
@@ -63,8 +66,8 @@ def _time_steps(env: gym.Env, blocks: int) -> tuple[float, float]:
     """Median wall time of one env step and of one bare physics step, s.
 
     Blocks alternate, in the same world and state: one ``env.step`` of the
-    uniform-speed policy, then ``substeps`` bare ``stepSimulation`` calls with
-    the same wheel command.  Alternating at this grain cancels the drift of a
+    uniform-speed policy, then ``substeps`` bare ``stepSimulation`` calls (the
+    wheels coast: no servo torques).  Alternating at this grain cancels the drift of a
     shared machine's speed out of the ratio.
     """
     rover = env.unwrapped
@@ -240,7 +243,7 @@ def compare_collision(seconds: float = 12.0) -> list[dict[str, Any]]:
     """Physics speed and step sharpness of heightfield resolutions vs convex pieces.
 
     The rover, wheels at the uniform speed, drives for ``seconds`` over an 8 cm
-    step.  Reported: bare physics steps per second, the horizontal run of the
+    step.  Reported: physics steps per second (with the wheel servos), the horizontal run of the
     step face (one grid cell for a heightfield, 0 for a box) and whether the
     rover got over the step.
     """
@@ -248,13 +251,12 @@ def compare_collision(seconds: float = 12.0) -> list[dict[str, Any]]:
     rows = []
     for kind, resolution in [("heightfield", 0.005), ("heightfield", 0.01),
                              ("heightfield", 0.02), ("convex pieces", 0.0)]:
-        sim = RoverSim(geometry, Terrain.preset("flat"), Ground.make("high"), 1 / 240)
+        sim = RoverSim(geometry, Terrain.preset("flat"), Ground.make("high"), 1 / SIM_HZ)
         _replace_ground(sim, kind, resolution or RESOLUTION)
         sim.command_wheel_speeds(np.full(6, 0.15 / geometry.wheel_radius))
-        steps = int(seconds * 240)
+        steps = int(seconds * SIM_HZ)
         start = time.perf_counter()
-        for _ in range(steps):
-            sim.client.stepSimulation()
+        sim.run(steps)  # the wheel servos need their torques at every physics step
         rate = steps / (time.perf_counter() - start)
         rows.append({"representation": kind, "resolution_m": resolution,
                      "physics_steps_per_s": round(rate), "step_face_run_m": resolution,

@@ -15,7 +15,7 @@ def test_bench_prints_one_json_object_last(capsys):
                 "contact_angle_update_us", "crab_contact_angle_update_us",
                 "contact_angle_over_smac_update"):
         assert figures[key] > 0, key
-    assert figures["substeps"] == 12
+    assert figures["substeps"] == 24  # 480 Hz physics under 20 Hz control
     assert figures["contact_angle_over_smac_update"] == pytest.approx(
         figures["contact_angle_update_us"] / figures["smac_update_us"], abs=2e-3)
 

@@ -14,6 +14,20 @@
   Masses: body 10 kg, bogies 0.6 kg, rear bogie 0.8 kg, wheels 0.6 kg: 15.6 kg.
 -->
 <robot name="crab">
+  <smac_gym>
+  <!-- Each wheel's drive (read by smac_gym; PyBullet ignores it).
+       reflected_inertia: the motor's rotor seen through the gearhead, J_rotor·N² in
+       kg·m², added to the wheel's inertia about its spin axis.  An estimate: a
+       20 W-class DC motor of about 1e-6 kg·m² through a gearhead of about 135:1,
+       which the wheels' 8 N·m and 4 rad/s limits suggest; a geared wheel's inertia
+       is mostly this.
+       speed_gain: the speed servo's stiffness K in τ = K·(ω* − ω), N·m per rad/s,
+       clipped to the joint's effort: a speed loop of 50 Hz bandwidth on the drive's
+       inertia (0.02 kg·m² · 2π · 50 Hz).  A finite stiffness is what makes the
+       wheels' fight converge in the simulator (docs/environment.md). -->
+    <drive reflected_inertia="0.018" speed_gain="6.3"/>
+  </smac_gym>
+
   <material name="body"><color rgba="0.80 0.85 0.90 1"/></material>
   <material name="link"><color rgba="0.30 0.30 0.35 1"/></material>
   <material name="wheel"><color rgba="0.15 0.15 0.15 1"/></material>

@@ -4,7 +4,8 @@ Definitions (per episode):
 
 * slip per metre: Σ over wheels of ∫|slip_velocity| dt, divided by the distance
   travelled (m of slip per m driven);
-* energy per metre: motor energy Σ ∫|τ·ω| dt divided by the distance, J/m;
+* energy per metre: motor energy (`RoverSim.run`: Σ |τ̄·ω̄| Δt over the wheels and
+  control steps, of each step's mean torque and speed) divided by the distance, J/m;
 * terrain-profile RMSE: the estimated wheel-centre path against the true one
   (`Terrain.wheel_centre_path`), over the stretch the front wheel profiled
   (from its start position to the end of the profile), both sides pooled, m;
@@ -98,6 +99,23 @@ def ci95(values: Sequence[float]) -> float:
 _T95 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179,
         2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064,
         2.060, 2.056, 2.052, 2.048, 2.045, 2.042, 1.960)
+
+
+def deviation(values: Sequence[float], reference: Sequence[float],
+              tolerance: float = 0.05) -> tuple[float, bool]:
+    """How far the mean of ``values`` lies from the mean of ``reference``, and whether that
+    is within the tolerance.
+
+    Returns the relative deviation (mean − reference mean) / reference mean, and
+    whether the absolute difference is at most ``tolerance`` times the reference's
+    mean or the 95 % CI of the difference of the two means (their `ci95`
+    half-widths added in quadrature), whichever is wider.  The convergence study's
+    rule (``baselines/convergence.py``).
+    """
+    mean, ref = float(np.mean(values)), float(np.mean(reference))
+    ci = float(np.hypot(ci95(values), ci95(reference)))
+    within = abs(mean - ref) <= max(tolerance * abs(ref), ci)
+    return ((mean - ref) / ref if ref else float("nan")), bool(within)
 
 
 def iqm(values: ArrayLike) -> float:

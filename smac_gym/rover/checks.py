@@ -28,3 +28,21 @@ def real(name: str, value: object, low: float | None = None, high: float | None 
         hi = "inf)" if high is None else f"{high:g}{')' if high_open else ']'}"
         raise ValueError(f"{name} must be a finite number in {lo}, {hi}, got {value!r}")
     return number
+
+
+def count(name: str, value: object, high: int) -> int:
+    """``value`` as an int in [1, ``high``], else an error naming ``name``.
+
+    Python and numpy integers are accepted, and floats that are whole numbers
+    (``100.0``); ``bool`` is not.
+
+    Raises:
+        TypeError: not a real number.
+        ValueError: not whole, or out of range (the message gives the range).
+    """
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{name} must be an integer, got {value!r}")
+    number = float(value)
+    if not math.isfinite(number) or number != int(number) or not 1 <= number <= high:
+        raise ValueError(f"{name} must be an integer in [1, {high}], got {value!r}")
+    return int(number)

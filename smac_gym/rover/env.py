@@ -12,12 +12,12 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 from smac_gym.rover.assets import urdf_path
-from smac_gym.rover.checks import real
+from smac_gym.rover.checks import count, real
 from smac_gym.rover.geometry import SIDES, WHEEL_ORDER, RoverGeometry
 from smac_gym.rover.ground import Ground
 from smac_gym.rover.reward import RewardWeights
 from smac_gym.rover.sensors import NoiseModel, Sensors, roll_pitch
-from smac_gym.rover.sim import RoverSim, RoverState
+from smac_gym.rover.sim import SIM_HZ, SOLVER_ITERATIONS, RoverSim, RoverState
 from smac_gym.rover.soil import Soil
 from smac_gym.rover.terrain import COURSE_X, PRESETS, Terrain
 
@@ -34,6 +34,8 @@ RESET_OPTIONS = ("terrain", "friction")
 #: Upper limits of the rates, Hz (a settle of 1 s at 10 kHz is already 10 000 physics steps).
 MAX_CONTROL_HZ = 1000.0
 MAX_SIM_HZ = 10_000.0
+#: Upper limit of the constraint solver's iterations per physics step.
+MAX_SOLVER_ITERATIONS = 10_000
 
 
 def suspension_observation_name(joint: str) -> str:
@@ -51,8 +53,8 @@ class RoverEnv(gym.Env):
     ## Description
     A rocker-bogie rover (URDF ``urdf/rocker_bogie.urdf``, 0.76 m long, wheel
     radius 8 cm, 15.2 kg) with a differential coupling its rockers drives along
-    +x over a course (`smac_gym.rover.terrain`) in PyBullet.  Each wheel is a velocity
-    servo with a torque limit.  The task: reach the goal line past the obstacle
+    +x over a course (`smac_gym.rover.terrain`) in PyBullet.  Each wheel is a speed
+    servo of finite stiffness with a torque limit (the URDF's ``<drive>``).  The task: reach the goal line past the obstacle
     while wasting as little traction as possible.  Uniform wheel speeds make the
     wheels fight each other on uneven ground; a terrain-aware controller (SMAC)
     gives each wheel the speed the terrain asks for.
@@ -134,8 +136,10 @@ class RoverEnv(gym.Env):
     training on a mix of courses),
     ``friction`` (a ground of `GROUND_PRESETS`: "high", "wood", μ, or a soil,
     "sand", "lete_sand", "ding2011_simulant" or a `smac_gym.Soil`), ``target_speed`` (m/s, the
-    nominal driving speed, 0.15), ``control_hz`` (20), ``sim_hz`` (240, a
-    multiple of control_hz), ``sensor_noise`` (1.0), the reward weights of
+    nominal driving speed, 0.15), ``control_hz`` (20), ``sim_hz`` (480, a
+    multiple of control_hz), ``solver_iterations`` (PyBullet's constraint-solver
+    iterations per physics step, 20; the convergence study in
+    ``docs/environment.md`` chose both defaults), ``sensor_noise`` (1.0), the reward weights of
     `RewardWeights`, ``render_mode`` (None, "rgb_array", "human").  Reset
     options: ``{"terrain": ..., "friction": ...}`` change the course or ground
     for this and later episodes without reloading the rover.
@@ -152,7 +156,8 @@ class RoverEnv(gym.Env):
         friction: str | float | Soil | Ground = "high",
         target_speed: float = 0.15,
         control_hz: float = 20.0,
-        sim_hz: float = 240.0,
+        sim_hz: float = SIM_HZ,
+        solver_iterations: int = SOLVER_ITERATIONS,
         sensor_noise: float = 1.0,
         progress_weight: float = 10.0,
         slip_weight: float = 20.0,
@@ -167,6 +172,7 @@ class RoverEnv(gym.Env):
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None")
         control_hz = real("control_hz", control_hz, 0.0, MAX_CONTROL_HZ)
         sim_hz = real("sim_hz", sim_hz, 0.0, MAX_SIM_HZ)
+        solver_iterations = count("solver_iterations", solver_iterations, MAX_SOLVER_ITERATIONS)
         substeps = sim_hz / control_hz
         if abs(substeps - round(substeps)) > 1e-9 or round(substeps) < 1:
             raise ValueError(f"sim_hz ({sim_hz}) must be a positive multiple of control_hz "
@@ -190,7 +196,9 @@ class RoverEnv(gym.Env):
         first = spec[0] if isinstance(spec, tuple) else spec
         first = first if isinstance(first, Terrain) else Terrain.preset(
             "flat" if first == "random" else first)
-        self.sim = RoverSim(self.geometry, first, ground, self.sim_dt, gui=render_mode == "human")
+        self.solver_iterations = solver_iterations
+        self.sim = RoverSim(self.geometry, first, ground, self.sim_dt, solver_iterations,
+                            gui=render_mode == "human")
         self.sensors = Sensors(len(self.geometry.suspension_joints), self.dt, sensor_noise,
                                noise_model)
 

@@ -155,6 +155,13 @@ class RoverGeometry:
     wheel_radius: float
     differential: tuple[str, str] | None
     wheel_width: float = float("nan")
+    drive_inertia: float = 0.0
+    """kg·m²: each wheel's drive train (the motor's rotor through the gearhead,
+    J_rotor·N²) as the wheel feels it, about its spin axis (``<smac_gym><drive
+    reflected_inertia>``; the simulator adds it to the wheel link's inertia)."""
+    drive_speed_gain: float = float("inf")
+    """N·m per rad/s: the stiffness of each wheel's speed servo, τ = K·(ω* − ω)
+    clipped to the wheel joint's effort limit (``<smac_gym><drive speed_gain>``)."""
     _parent_joint: Mapping[str, JointSpec] = field(repr=False, default_factory=dict)
 
     @classmethod
@@ -184,6 +191,15 @@ class RoverGeometry:
             if len(pair) != 2 or any(j not in joints for j in pair):
                 raise ValueError(f"{path}: <differential joints=...> must name two joints")
             differential = (pair[0], pair[1])
+        drive = robot.find("smac_gym/drive")
+        if drive is None or drive.get("speed_gain") is None:
+            raise ValueError(f"{path}: needs <smac_gym><drive speed_gain=... "
+                             "reflected_inertia=...> (the wheel motors)")
+        drive_inertia = float(drive.get("reflected_inertia", "0"))
+        speed_gain = float(drive.get("speed_gain", "nan"))
+        if not drive_inertia >= 0.0 or not 0.0 < speed_gain < float("inf"):
+            raise ValueError(f"{path}: <drive> needs reflected_inertia ≥ 0 kg·m² and a finite "
+                             "speed_gain > 0 N·m·s/rad")
         return cls(
             urdf_path=path,
             base_link=str(roots[0]),
@@ -191,6 +207,8 @@ class RoverGeometry:
             wheel_radius=radii.pop(),
             differential=differential,
             wheel_width=widths.pop(),
+            drive_inertia=drive_inertia,
+            drive_speed_gain=speed_gain,
             _parent_joint={j.child: j for j in joints.values()},
         )
 

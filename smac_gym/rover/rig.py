@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from smac_gym.rover.console import quiet
-from smac_gym.rover.sim import GRAVITY, apply_soil_forces
+from smac_gym.rover.sim import GRAVITY, SIM_HZ, apply_soil_forces
 from smac_gym.rover.soil import Soil, wheel_soil_forces
 from smac_gym.rover.soil_track import SoilTracks
 from smac_gym.rover.terrain import Terrain
@@ -56,7 +56,7 @@ class RigResult:
 
 
 def run_rig(soil: Soil, radius: float, width: float, load: float, slip: float,
-            sim_hz: float = 240.0) -> RigResult:
+            sim_hz: float = SIM_HZ) -> RigResult:
     """Drive one wheel at ``slip`` under ``load`` N over flat ``soil``; the steady figures.
 
     Args:

@@ -41,11 +41,17 @@ TRACK_COLUMN_SPACING = 0.25
 TRACK_HALF_WIDTH = 0.5 * (TRACK_COLUMNS - 1) * TRACK_COLUMN_SPACING
 #: Wheel tyre friction; PyBullet multiplies it with the ground's.
 WHEEL_FRICTION = 1.0
-#: Contact solver iterations (PyBullet's default is 50; 20 keeps the
-#: differential's coupling error below 0.03° at 1.5x the speed).
+#: Physics rate and constraint-solver iterations of the environment's default,
+#: chosen by the convergence study (``baselines/convergence.py``,
+#: ``docs/environment.md``): slip and energy per metre within its tolerance of a
+#: reference four times finer in both.
+SIM_HZ = 480.0
 SOLVER_ITERATIONS = 20
 #: How long the rover settles on its wheels when the world is built, s.
 SETTLE_TIME = 1.0
+#: The largest servo step K·Δt/J allowed (the explicit servo diverges at 2; at 1.5 its
+#: speed error shrinks by half each physics step even on a wheel in the air).
+MAX_SERVO_STEP = 1.5
 #: On a soil ground, the rigid heightfield lies this far below the soil surface
 #: (bedrock, m): the soil model carries the wheels, PyBullet's contact only the
 #: rigid obstacles and a wheel that digs this deep.
@@ -131,6 +137,7 @@ class RoverSim:
         terrain: the first course.
         ground: contact parameters of the course surface.
         sim_dt: physics time step, s.
+        solver_iterations: PyBullet's constraint-solver iterations per physics step.
         gui: open PyBullet's GUI instead of a headless (DIRECT) client.
     """
 
@@ -140,10 +147,12 @@ class RoverSim:
         terrain: Terrain,
         ground: Ground,
         sim_dt: float,
+        solver_iterations: int = SOLVER_ITERATIONS,
         gui: bool = False,
     ) -> None:
         self.geometry = geometry
         self.sim_dt = sim_dt
+        self.solver_iterations = solver_iterations
         with quiet(1):  # PyBullet's C code prints "argv[0]=" on connect
             self.client = BulletClient(pybullet.GUI if gui else pybullet.DIRECT)
         # bound once: BulletClient builds a new wrapper on every attribute access
@@ -156,14 +165,19 @@ class RoverSim:
         self._contact_points = c.getContactPoints
         self._rotation_matrix = c.getMatrixFromQuaternion
         self._apply_force = c.applyExternalForce
+        self._motor_torques = c.setJointMotorControlArray
         self._terrain_shape = -1
-        self._build(terrain, ground)
+        try:
+            self._build(terrain, ground)
+        except BaseException:
+            self.close()  # a world that cannot be built leaves no client behind
+            raise
 
     def _build(self, terrain: Terrain, ground: Ground) -> None:
         """The world from scratch: physics settings, the course on its ground, the rover settled."""
         self.client.setGravity(0.0, 0.0, -GRAVITY)
         self.client.setPhysicsEngineParameter(
-            fixedTimeStep=self.sim_dt, numSolverIterations=SOLVER_ITERATIONS
+            fixedTimeStep=self.sim_dt, numSolverIterations=self.solver_iterations
         )
         self.ground = ground
         self.terrain = terrain
@@ -261,7 +275,10 @@ class RoverSim:
         }
         self._wheels = [self.joint_index[wheel_joint(w)] for w in WHEEL_ORDER]
         self._wheel_links = [self.link_index[wheel_link(w)] for w in WHEEL_ORDER]
-        self._wheel_torque_limits = [g.max_wheel_torque] * len(WHEEL_ORDER)
+        self._gain, self._torque_limit = g.drive_speed_gain, g.max_wheel_torque
+        # the wheels are torque-driven (`run`): PyBullet's default velocity motor is switched off
+        self.client.setJointMotorControlArray(rover, self._wheels, pybullet.VELOCITY_CONTROL,
+                                              forces=[0.0] * len(self._wheels))
         self._suspension = [self.joint_index[j] for j in g.suspension_joints]
         self._wheel_of_link = {link: k for k, link in enumerate(self._wheel_links)}
         self._wheel_side = [0 if w.endswith("left") else 1 for w in WHEEL_ORDER]
@@ -271,7 +288,17 @@ class RoverSim:
                                   if c != g.base_link else -1 for c in carriers]  # -1: body
         self._state_links = self._wheel_links + self._carrier_links  # one look-up for both
         for link in self._wheel_links:
-            self.client.changeDynamics(rover, link, lateralFriction=WHEEL_FRICTION)
+            ixx, iyy, izz = self.client.getDynamicsInfo(rover, link)[2]
+            # the drive train turns with the wheel about its spin axis (y); set here, since
+            # a URDF inertia tensor must be one rigid body's (PyBullet zeroes it otherwise)
+            self.client.changeDynamics(rover, link, lateralFriction=WHEEL_FRICTION,
+                                       localInertiaDiagonal=[ixx, iyy + g.drive_inertia, izz])
+            inertia = iyy + g.drive_inertia
+            if g.drive_speed_gain * self.sim_dt > MAX_SERVO_STEP * inertia:
+                lowest = g.drive_speed_gain / (MAX_SERVO_STEP * inertia)
+                raise ValueError(f"sim_hz {1 / self.sim_dt:g} is too low for the wheel servos "
+                                 f"(stiffness {g.drive_speed_gain:g} N·m·s/rad on "
+                                 f"{inertia:.4f} kg·m²): at least {lowest:.0f} Hz")
         for name, index in zip(g.suspension_joints, self._suspension, strict=True):
             # Passive joints: a zero-speed motor whose force limit is the joint's friction.
             self.client.setJointMotorControl2(
@@ -315,29 +342,36 @@ class RoverSim:
         self.command_wheel_speeds(np.zeros(len(WHEEL_ORDER)))
 
     def command_wheel_speeds(self, omega: NDArray[np.float64]) -> None:
-        """Velocity-servo targets for the six wheels, rad/s, torque-limited by the URDF."""
-        self.client.setJointMotorControlArray(
-            self.rover_id,
-            self._wheels,
-            pybullet.VELOCITY_CONTROL,
-            targetVelocities=list(omega),
-            forces=self._wheel_torque_limits,
-        )
+        """Speed targets of the six wheel motors, rad/s (`run` drives them)."""
+        self._target = [float(w) for w in omega]
 
     def run(self, steps: int) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
-        """Advance ``steps`` physics steps, integrating the wheel motors' output.
+        """Advance ``steps`` physics steps, driving the wheel motors towards their targets.
 
-        Returns, per wheel, the mean motor torque (N·m) and mean mechanical power
-        τ·ω (W) over the steps, and the motor energy Σ ∫|τ·ω| dt (J, no
-        regeneration), all sampled after every physics step.  On soil, the
-        wheels' soil forces are applied before every physics step (PyBullet
-        clears external forces after each) and `soil_readings` is updated.
+        Each wheel motor is a speed servo of finite stiffness: before every
+        physics step it applies τ = K·(ω* − ω), clipped to ±τ_max (K the URDF's
+        ``<drive speed_gain>``, τ_max its ``<limit effort>``), from the wheel's
+        speed ω after the step before.  A servo of unbounded stiffness (a
+        velocity constraint) has no converged answer on six wheels over rigid
+        ground: how hard the wheels fight is then set by the constraint solver's
+        residual, and the figures move with its iterations and rate
+        (``docs/environment.md``).
+
+        Returns, per wheel, the mean motor torque τ̄ (N·m) and mean mechanical
+        power τ·ω (W) over the steps, and the motor energy Σ_wheels |τ̄·ω̄|·t
+        (J, no regeneration) of the mean torque and speed over the steps'
+        duration t.  On soil, the wheels' soil forces are applied before every
+        physics step (PyBullet clears external forces after each) and
+        `soil_readings` is updated.
         """
-        step_simulation, joint_states = self._step_simulation, self._joint_states
-        rover, wheels = self.rover_id, self._wheels
+        step_simulation, joint_states, apply_torque = (self._step_simulation, self._joint_states,
+                                                       self._motor_torques)
+        rover, wheels, gain, limit = self.rover_id, self._wheels, self._gain, self._torque_limit
+        target = self._target
         torque = [0.0] * len(wheels)
         power = [0.0] * len(wheels)
-        work = 0.0
+        speed = [0.0] * len(wheels)
+        omega = [state[1] for state in joint_states(rover, wheels)]
         soil = self.soil
         if soil is not None:
             pull, load, resisting = [0.0] * len(wheels), [0.0] * len(wheels), [0.0] * len(wheels)
@@ -348,17 +382,23 @@ class RoverSim:
                 load = [a + b for a, b in zip(load, contact.normal_force, strict=True)]
                 resisting = [a + b for a, b in zip(resisting, contact.resistive_torque,
                                                    strict=True)]
+            tau = [min(max(gain * (w_star - w), -limit), limit)
+                   for w_star, w in zip(target, omega, strict=True)]
+            apply_torque(rover, wheels, pybullet.TORQUE_CONTROL, forces=tau)
             step_simulation()
             # joint state: (angle, speed, reaction forces, applied motor torque)
-            for k, (_, speed, _, tau) in enumerate(joint_states(rover, wheels)):
-                torque[k] += tau
-                power[k] += tau * speed
-                work += abs(tau * speed)
+            omega = [state[1] for state in joint_states(rover, wheels)]
+            for k in range(len(wheels)):
+                torque[k] += tau[k]
+                power[k] += tau[k] * omega[k]
+                speed[k] += omega[k]
         if soil is not None:
             self.soil_readings = dict(zip(SOIL_READINGS, (
                 np.array(contact.sinkage), np.array(pull) / steps, np.array(load) / steps,
                 np.array(resisting) / steps), strict=True))
-        return np.array(torque) / steps, np.array(power) / steps, work * self.sim_dt
+        mean_torque, mean_speed = np.array(torque) / steps, np.array(speed) / steps
+        energy = float(np.abs(mean_torque * mean_speed).sum()) * steps * self.sim_dt
+        return mean_torque, np.array(power) / steps, energy
 
     #: The soil ground truth of the last `run`, per wheel in `WHEEL_ORDER`: sinkage
     #: (m, at the end), drawbar pull (N), normal force (N) and resistive torque

@@ -138,7 +138,7 @@ def test_bad_outputs_and_model_folders_are_refused_before_any_episode(tmp_path):
         (empty / name).write_bytes(b"PK\x03\x04 truncated")
     result = run("--policies", "ppo", "--model", str(empty), "--out", str(tmp_path / "e"))
     assert result.returncode == 2 and "not a readable zip" in result.stderr
-    assert "(default: 12)" in run("--help").stdout
+    assert "(default: 4)" in run("--help").stdout
 
 
 def test_a_second_run_replaces_the_first_runs_outputs(tmp_path):

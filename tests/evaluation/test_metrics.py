@@ -26,6 +26,14 @@ def test_profile_rmse_compares_from_the_start_point():
     assert metrics.rmse([0.03, -0.04]) == pytest.approx(np.sqrt(0.00125))
 
 
+def test_deviation_allows_five_percent_or_the_ci_whichever_is_wider():
+    assert metrics.deviation([1.04, 1.04], [1.0, 1.0]) == (pytest.approx(0.04), True)
+    assert metrics.deviation([1.10, 1.10], [1.0, 1.0]) == (pytest.approx(0.10), False)
+    # the two means' CIs (12.706 · 0.05 / √2 ≈ 0.45 each) cover a 15 % difference
+    assert metrics.deviation([1.10, 1.20], [1.0, 1.0]) == (pytest.approx(0.15), True)
+    assert metrics.deviation([1.10, 1.20], [1.0, 1.0], tolerance=0.2)[1]
+
+
 def test_ci95_uses_student_t():
     assert metrics.ci95([1.0]) == 0.0
     values = [1.0, 2.0, 3.0]

@@ -16,7 +16,19 @@ def test_registered():
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_gymnasium_check_env(env_id, make_env):
-    check_env(make_env(env_id).unwrapped, skip_render_check=True)
+    env = make_env(env_id).unwrapped
+    # a wheel in the air reads contact_angle NaN, and gymnasium's determinism check compares
+    # infos with NaN != NaN: it sees the angles through a sentinel (the rollouts'
+    # determinism is test_same_seed_same_rollout's)
+    step = env.step
+
+    def sentinel_step(action):
+        observation, reward, terminated, truncated, info = step(action)
+        return observation, reward, terminated, truncated, {
+            **info, "contact_angle": np.nan_to_num(info["contact_angle"], nan=-99.0)}
+
+    env.step = sentinel_step
+    check_env(env, skip_render_check=True)
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
@@ -115,8 +127,11 @@ def test_info_ground_truth(make_env, uniform):
                 "contact_normal_force", "wheel_speed", "wheel_speed_command"):
         assert info[key].shape == (len(WHEEL_ORDER),), key
     assert info["wheel_centres"].shape == (6, 3)
-    # the six wheels carry the rover's weight (15.2 kg) on flat ground
-    assert info["contact_normal_force"].sum() == pytest.approx(15.2 * 9.81, rel=0.1)
+    # the six wheels carry the rover's weight (15.2 kg) on flat ground: on average over the
+    # last second (at one instant PyBullet's contact points on the heightfield's triangle
+    # edges can carry a wheel's load twice)
+    carried = np.mean([s[-1]["contact_normal_force"].sum() for s in steps[-20:]])
+    assert carried == pytest.approx(15.2 * 9.81, rel=0.05)
     assert info["energy"] > 0 and info["distance_travelled"] > 0.2
     assert np.all(np.abs(info["wheel_torque"]) <= env.unwrapped.geometry.max_wheel_torque + 1e-6)
 

@@ -19,6 +19,17 @@ def test_reads_the_urdf(geometry):
     assert geometry.max_wheel_speed == pytest.approx(4.0)
     assert geometry.max_wheel_torque == pytest.approx(8.0)
     assert 0.6 <= geometry.length + 2 * geometry.wheel_radius <= 0.8
+    assert geometry.drive_inertia == pytest.approx(0.018)
+    assert geometry.drive_speed_gain == pytest.approx(6.3)
+
+
+def test_a_urdf_without_its_wheel_drive_is_refused(tmp_path):
+    text = urdf_path("rocker_bogie").read_text()
+    start = text.index("<drive ")
+    broken = tmp_path / "rover.urdf"
+    broken.write_text(text[:start] + text[text.index("/>", start) + 2:])
+    with pytest.raises(ValueError, match="speed_gain"):
+        RoverGeometry.from_urdf(broken)
 
 
 def test_zero_pose_composes_joint_origins(geometry):

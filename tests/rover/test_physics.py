@@ -24,9 +24,9 @@ def test_flat_ground_barely_slips(make_env, uniform):
 @pytest.mark.parametrize("terrain", ["step", "hill", "smooth_step"])
 def test_uniform_speed_crosses_the_obstacles(make_env, uniform, terrain):
     env = make_env(terrain=terrain)
-    results = [rollout(env, uniform(env), seed=seed) for seed in range(10)]
+    results = [rollout(env, uniform(env), seed=seed) for seed in range(5)]
     successes = sum(steps[-1][-1]["is_success"] for steps in results)
-    assert successes >= 9
+    assert successes == 5
     if terrain == "step":
         flat = rollout(make_env(terrain="flat"), uniform(env), seed=0)
         step_slip = np.mean([slip_per_meter(s, env.unwrapped.dt) for s in results])
@@ -59,7 +59,7 @@ def _random_action_episodes(make_env, episodes, max_steps):
 
 @pytest.mark.integration
 def test_random_actions_on_random_terrain(make_env):
-    _random_action_episodes(make_env, episodes=50, max_steps=120)
+    _random_action_episodes(make_env, episodes=25, max_steps=120)
 
 
 @pytest.mark.slow

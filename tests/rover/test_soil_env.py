@@ -135,8 +135,9 @@ def test_slip_rises_with_the_slope(make_env):
         x = np.arange(-1.5, 8.5, 0.01)
         ramp = Terrain.from_profile(x, np.tan(np.radians(degrees)) * np.clip(x - 1.0, 0, 1.2))
         infos = drive(env, 0, 250, {"terrain": ramp})[1]
+        # the body over the ramp (its front wheels 0.3 m up it and beyond)
         return np.mean([info["slip_ratio"] for info in infos
-                        if 1.3 < info["base_position"][0] < 2.2])
+                        if 1.0 < info["base_position"][0] < 2.2])
 
     assert mean_slip(7.5) > mean_slip(2.5) + 0.1
 

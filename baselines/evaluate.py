@@ -98,7 +98,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                              "pair; neither: the paper's suite)")
     parser.add_argument("--frictions", nargs="+",
                         help=f"grounds, from: {', '.join(GROUND_PRESETS)}")
-    parser.add_argument("--episodes", type=int, default=12, help="seeds per policy and course")
+    parser.add_argument("--episodes", type=int, default=4,
+                        help="seeds per policy and course (the committed tables: 12)")
     parser.add_argument("--seed", type=int, default=0, help="first seed")
     parser.add_argument("--out", type=Path, default=Path("runs/evaluation"), help="output folder")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1,
@@ -235,6 +236,35 @@ def make_tasks(jobs: list[Job], args: argparse.Namespace) -> list[Task]:
             for i in range(0, len(seeds), args.batch)]
 
 
+#: An episode's expected cost relative to one on rigid ground (the soil model runs at
+#: every physics step, and sand episodes are longer), for the progress bar's ETA.
+SOIL_COST = 3.0
+
+
+def task_cost(task: Task) -> float:
+    """A task's expected cost, in rigid-ground episodes."""
+    (_, _, friction, _), seeds = task
+    soil = GROUND_PRESETS[friction].soil is not None
+    return len(seeds) * (SOIL_COST if soil else 1.0)
+
+
+class Progress(tqdm):
+    """A progress bar over the tasks' expected cost (`task_cost`), so its ETA counts a sand
+    episode as three rigid ones; it shows the episodes done beside it."""
+
+    def __init__(self, tasks: list[Task]) -> None:
+        super().__init__(total=sum(map(task_cost, tasks)), desc="evaluation",
+                         bar_format="{l_bar}{bar}| [{elapsed}<{remaining}{postfix}]")
+        self.episodes, self.done = sum(len(t[1]) for t in tasks), 0
+        self.set_postfix_str(f"0/{self.episodes} episodes", refresh=False)
+
+    def finished(self, task: Task) -> None:
+        """Count ``task`` done."""
+        self.done += len(task[1])
+        self.set_postfix_str(f"{self.done}/{self.episodes} episodes", refresh=False)
+        self.update(task_cost(task))
+
+
 def _run(task: Task, args: argparse.Namespace) -> tuple[list[dict[str, Any]], Trace | None]:
     """One task's episodes (and the trace of a job's first seed)."""
     (policy, terrain, friction, rover), seeds = task
@@ -258,19 +288,20 @@ def _worker_signals() -> None:
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
-def run_tasks(tasks: list[Task], args: argparse.Namespace, progress: tqdm) -> dict[Task, Any]:
+def run_tasks(tasks: list[Task], args: argparse.Namespace, progress: Progress
+              ) -> dict[Task, Any]:
     """Every task's result, in worker processes; a signal stops them all (`Interrupted`)."""
     results = {}
     if args.workers == 1:
         for task in tasks:
             results[task] = _run_task((task, args))[1]
-            progress.update(len(task[1]))
+            progress.finished(task)
         return results
     pool = multiprocessing.Pool(min(args.workers, len(tasks)), initializer=_worker_signals)
     try:
         for task, result in pool.imap_unordered(_run_task, [(task, args) for task in tasks]):
             results[task] = result
-            progress.update(len(task[1]))
+            progress.finished(task)
         pool.close()
     except BaseException:
         pool.terminate()  # the workers are stopped, not waited for
@@ -280,7 +311,7 @@ def run_tasks(tasks: list[Task], args: argparse.Namespace, progress: tqdm) -> di
     return results
 
 
-def run_tasks_ray(tasks: list[Task], args: argparse.Namespace, progress: tqdm
+def run_tasks_ray(tasks: list[Task], args: argparse.Namespace, progress: Progress
                   ) -> dict[Task, Any]:
     """Every task's result, one Ray task each (one CPU), on the cluster at ``--address`` or
     a local Ray with ``--workers`` CPUs.  At most two tasks per CPU are in flight
@@ -317,7 +348,7 @@ def run_tasks_ray(tasks: list[Task], args: argparse.Namespace, progress: tqdm
             except ray.exceptions.RayError as error:
                 raise TaskFailed.of(task, error.cause if isinstance(
                     error, ray.exceptions.RayTaskError) else error) from None
-            progress.update(len(task[1]))
+            progress.finished(task)
     finally:
         for ref in pending:
             ray.cancel(ref, force=True)
@@ -333,7 +364,7 @@ def main(argv: list[str] | None = None) -> None:
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, _interrupt)
     try:
-        with tqdm(total=len(jobs) * args.episodes, desc="episodes", unit="ep") as progress:
+        with Progress(tasks) as progress:
             backend = run_tasks_ray if args.backend == "ray" else run_tasks
             results = backend(tasks, args, progress)
     except Interrupted as interrupted:

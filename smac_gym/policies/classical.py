@@ -112,9 +112,8 @@ class SMACPolicy(_SpeedControllerPolicy):
         deadband: rad/s; each wheel's deviation from the nominal speed shrinks by
             this much (ours, not the paper's).  Sensor noise reaches the commands
             through the profile's slopes as deviations of a few hundredths of a
-            rad/s, and the stiff velocity servos fight over them: measured on flat
-            ground, 9.6 J/m without the dead-band, 3.6 J/m (uniform's 3.5) with
-            0.05 rad/s.
+            rad/s, and the wheel servos fight over them, wasting energy
+            (``docs/smac.md`` gives the measurement).
     """
 
     def __init__(self, env: gym.Env, speed: float | None = None, deadband: float = 0.05,

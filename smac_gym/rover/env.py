@@ -55,9 +55,10 @@ class RoverEnv(gym.Env):
     radius 8 cm, 15.2 kg) with a differential coupling its rockers drives along
     +x over a course (`smac_gym.rover.terrain`) in PyBullet.  Each wheel is a speed
     servo of finite stiffness with a torque limit (the URDF's ``<drive>``).  The
-    task: reach the goal line past the obstacle while wasting as little traction as possible.  Uniform wheel speeds make the
-    wheels fight each other on uneven ground; a terrain-aware controller (SMAC)
-    gives each wheel the speed the terrain asks for.
+    task: reach the goal line past the obstacle while wasting as little traction
+    as possible.  Uniform wheel speeds make the wheels fight each other on uneven
+    ground; a terrain-aware controller (SMAC) gives each wheel the speed the
+    terrain asks for.
 
     ## Action Space
     ``Box(-1, 1, (6,), float32)``: wheel angular-speed commands as fractions of

@@ -46,7 +46,7 @@ from tqdm import tqdm
 import smac_gym  # noqa: F401  (registers the environments)
 from smac_gym.evaluation import metrics
 from smac_gym.evaluation.episode import run_episode
-from smac_gym.evaluation.summary import PAPER_SUITE, ROVERS
+from smac_gym.evaluation.summary import PAPER_SUITE, ROVERS, episode_cost
 from smac_gym.policies.registry import make_policy
 from smac_gym.rover.ground import GROUND_PRESETS
 from smac_gym.rover.sim import SIM_HZ, SOLVER_ITERATIONS
@@ -80,24 +80,29 @@ def label(c: Config) -> str:
     return f"{c[0]}/{c[1]}"
 
 
+class StepCounter(gym.Wrapper):
+    """Counts the env steps taken through it (for the wall time per step)."""
+
+    def __init__(self, env: gym.Env) -> None:
+        super().__init__(env)
+        self.steps = 0
+
+    def step(self, action: Any) -> Any:
+        self.steps += 1
+        return super().step(action)
+
+
 def run_one(task: Task) -> dict[str, Any]:
     """One episode of the study, with its wall time per env step."""
     (rate, iterations), rover, terrain, friction, policy, seed = task
     env = gym.make(ROVERS[rover], terrain=terrain, friction=friction, sim_hz=rate,
                    solver_iterations=iterations)
     agent = make_policy(policy, env)
-    steps = 0
-
-    class Counting(gym.Wrapper):
-        def step(self, action):  # type: ignore[override]
-            nonlocal steps
-            steps += 1
-            return super().step(action)
-
-    counted = Counting(env)
+    counted = StepCounter(env)
     started = time.perf_counter()
     result = run_episode(counted, agent, seed)
     wall = time.perf_counter() - started
+    steps = counted.steps
     env.close()
     return {"config": label((rate, iterations)), "rover": rover, "terrain": terrain,
             "friction": friction, "policy": policy, "seed": seed,
@@ -109,9 +114,9 @@ def run_one(task: Task) -> dict[str, Any]:
 
 def expected_cost(task: Task) -> float:
     """A task's relative cost for ordering and the progress bar: physics steps times
-    (a fixed part plus the solver's iterations), sand episodes three times a rigid one."""
+    (a fixed part plus the solver's iterations), times its ground's `episode_cost`."""
     (rate, iterations), _, _, friction, _, _ = task
-    return rate * (40 + iterations) * (3.0 if friction == "sand" else 1.0)
+    return rate * (40 + iterations) * episode_cost(friction)
 
 
 def summarize(episodes: list[dict[str, Any]], reference: str) -> list[dict[str, Any]]:

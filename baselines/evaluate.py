@@ -53,6 +53,7 @@ from smac_gym.evaluation.summary import (
     METRICS,
     PAPER_SUITE,
     ROVERS,
+    episode_cost,
     format_table,
     run_seeds,
     summarize,
@@ -236,16 +237,10 @@ def make_tasks(jobs: list[Job], args: argparse.Namespace) -> list[Task]:
             for i in range(0, len(seeds), args.batch)]
 
 
-#: An episode's expected cost relative to one on rigid ground (the soil model runs at
-#: every physics step, and sand episodes are longer), for the progress bar's ETA.
-SOIL_COST = 3.0
-
-
 def task_cost(task: Task) -> float:
-    """A task's expected cost, in rigid-ground episodes."""
+    """A task's expected cost, in rigid-ground episodes (`summary.episode_cost`)."""
     (_, _, friction, _), seeds = task
-    soil = GROUND_PRESETS[friction].soil is not None
-    return len(seeds) * (SOIL_COST if soil else 1.0)
+    return len(seeds) * episode_cost(friction)
 
 
 class Progress(tqdm):

@@ -20,6 +20,7 @@ import numpy as np
 from smac_gym.evaluation import metrics
 from smac_gym.evaluation.episode import Trace, run_episode
 from smac_gym.policies.registry import make_policy
+from smac_gym.rover.ground import GROUND_PRESETS
 
 #: Rover names of the evaluation and their environment ids.
 ROVERS = {"rocker_bogie": "smac_gym/RockerBogie-v0", "crab": "smac_gym/Crab-v0"}
@@ -32,8 +33,17 @@ PAPER_SUITE: tuple[tuple[str, str], ...] = (
 METRICS = ("success_rate", "slip_per_meter", "energy_per_meter", "time_to_goal", "mean_reward",
            "peak_wheel_torque", "peak_normal_force", "terrain_rmse_cm", "localization_rmse_cm",
            "contact_angle_rmse_deg")
+#: An episode's expected cost on soil, in rigid-ground episodes (the soil model runs at
+#: every physics step, and soil episodes are longer): for ordering work and for ETAs.
+SOIL_COST = 3.0
 #: Metrics of one estimator: a table shows their column only if some row has them.
 ESTIMATE_METRICS = ("contact_angle_rmse_deg",)
+
+
+def episode_cost(friction: str) -> float:
+    """An episode's expected cost on the ground ``friction`` (a `GROUND_PRESETS` name), in
+    rigid-ground episodes."""
+    return SOIL_COST if GROUND_PRESETS[friction].soil is not None else 1.0
 
 
 def _mean(values: list[float]) -> float | None:

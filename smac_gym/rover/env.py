@@ -197,7 +197,6 @@ class RoverEnv(gym.Env):
         first = spec[0] if isinstance(spec, tuple) else spec
         first = first if isinstance(first, Terrain) else Terrain.preset(
             "flat" if first == "random" else first)
-        self.solver_iterations = solver_iterations
         self.sim = RoverSim(self.geometry, first, ground, self.sim_dt, solver_iterations,
                             gui=render_mode == "human")
         self.sensors = Sensors(len(self.geometry.suspension_joints), self.dt, sensor_noise,

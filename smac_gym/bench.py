@@ -58,8 +58,9 @@ from smac_gym.policies import ContactAnglePolicy, SMACPolicy, UniformSpeedPolicy
 from smac_gym.rover.assets import urdf_path
 from smac_gym.rover.geometry import RoverGeometry
 from smac_gym.rover.ground import Ground
-from smac_gym.rover.sim import SIM_HZ, TRACK_COLUMN_SPACING, TRACK_COLUMNS, RoverSim
+from smac_gym.rover.sim import SIM_HZ, RoverSim
 from smac_gym.rover.terrain import COURSE_X, RESOLUTION, Terrain
+from smac_gym.rover.world import TRACK_COLUMN_SPACING, TRACK_COLUMNS
 
 
 def _time_steps(env: gym.Env, blocks: int) -> tuple[float, float]:
@@ -256,11 +257,11 @@ def compare_collision(seconds: float = 12.0) -> list[dict[str, Any]]:
         sim.command_wheel_speeds(np.full(6, 0.15 / geometry.wheel_radius))
         steps = int(seconds * SIM_HZ)
         start = time.perf_counter()
-        sim.run(steps)  # the wheel servos need their torques at every physics step
+        result = sim.run(steps)  # the wheel servos need their torques at every physics step
         rate = steps / (time.perf_counter() - start)
         rows.append({"representation": kind, "resolution_m": resolution,
                      "physics_steps_per_s": round(rate), "step_face_run_m": resolution,
-                     "climbed": bool(sim.state().base_position[2] > 0.30)})
+                     "climbed": bool(sim.state(result.soil).base_position[2] > 0.30)})
         sim.close()
     return rows
 

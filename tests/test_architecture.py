@@ -41,7 +41,8 @@ LAZY = {("policies.learned", "rl")}
 #: Third-party modules and the parts that may import them.
 THIRD_PARTY = {
     "torch": {"rl"}, "stable_baselines3": {"rl"}, "yaml": {"rl"}, "tensorboard": {"rl"},
-    "pybullet": {"rover.sim", "rover.rig"}, "pybullet_utils": {"rover.sim", "rover.rig"},
+    "pybullet": {"rover.sim", "rover.rig", "rover.world", "rover.soil_coupling"},
+    "pybullet_utils": {"rover.sim", "rover.rig", "rover.world"},
     "matplotlib": {"evaluation.plots"}, "ray": set(),  # Ray: baselines/ only, never the package
 }
 RL_BLOCKED = ("torch", "stable_baselines3", "yaml")

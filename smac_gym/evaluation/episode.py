@@ -1,10 +1,11 @@
 """One evaluation episode: its metrics, and on request a trace of it for the figures.
 
 `run_episode` plays one seeded episode with any `smac_gym.policies.Policy` and
-returns its metrics (`smac_gym.evaluation.metrics`); SMAC's terrain and
-localization errors are added for `SMACPolicy`, the contact-angle error for
-`ContactAnglePolicy`.  Every episode depends only on
-its (policy, course, seed).
+returns its metrics (`smac_gym.evaluation.metrics`).  A policy that offers
+``estimates()`` (`smac_gym.policies.base.Estimating`) is scored on them too: the
+terrain profile's and the localization's errors where it estimates the profile
+and its wheel centres (SMAC), the contact-angle error where it estimates contact
+angles.  Every episode depends only on its (policy, course, seed).
 """
 
 from __future__ import annotations
@@ -17,10 +18,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from smac_gym.evaluation import metrics
-from smac_gym.policies.base import Policy
-from smac_gym.policies.classical import OracleSpeedPolicy, SMACPolicy
-from smac_gym.policies.traction import ContactAnglePolicy
-from smac_gym.rover.geometry import SIDES, WHEEL_ORDER
+from smac_gym.policies.base import Estimates, Estimating, Policy, rover_env
+from smac_gym.policies.classical import OracleSpeedPolicy
+from smac_gym.rover.geometry import SIDES, WHEEL_ORDER, side_wheels
 
 #: Belief snapshots kept per traced episode.
 BELIEF_SNAPSHOTS = 6
@@ -51,26 +51,23 @@ class Trace:
     true_path: tuple[NDArray, NDArray] | None = None
 
 
-_LEFT = [WHEEL_ORDER.index(f"{p}_left") for p in ("front", "middle", "rear")]
+_LEFT = side_wheels("left")
 
 
-def _record(trace: Trace, policy: Any, oracle: OracleSpeedPolicy, observation: NDArray,
-            info: dict[str, Any], step: int, action: NDArray) -> None:
+def _record(trace: Trace, estimates: Estimates | None, oracle: OracleSpeedPolicy,
+            observation: NDArray, info: dict[str, Any], step: int, action: NDArray) -> None:
     rover = oracle.rover
     trace.true_centres.append(info["wheel_centres"][_LEFT][:, [0, 2]].copy())
     trace.commands.append(action[:3] * rover.max_wheel_speed)
     trace.ideal.append(oracle.predict(observation)[0][:3] * rover.max_wheel_speed)
     estimate = np.full((3, 2), np.nan)
-    if isinstance(policy, SMACPolicy):
-        estimator = policy.estimator
-        x = estimator.position("left")
-        z = estimator.profiles["left"].height(x)
-        (fx, fz), (bx, bz) = estimator.offsets["left"]
-        estimate = np.array([[x + fx, z + fz], [x, z], [x + bx, z + bz]])
-        if step % 25 == 0 and len(trace.beliefs) < BELIEF_SNAPSHOTS:
-            grid, belief = policy.belief("left")
-            trace.beliefs.append((step * rover.dt, grid, belief, float(info["wheel_centres"][
-                _LEFT[1], 0])))
+    if estimates is not None and estimates.wheel_centres is not None:
+        estimate = estimates.wheel_centres[_LEFT]
+    if (estimates is not None and estimates.beliefs is not None and step % 25 == 0
+            and len(trace.beliefs) < BELIEF_SNAPSHOTS):
+        grid, belief = estimates.beliefs["left"]
+        trace.beliefs.append((step * rover.dt, grid, belief,
+                              float(info["wheel_centres"][_LEFT[1], 0])))
     trace.estimated_centres.append(estimate)
 
 
@@ -79,24 +76,25 @@ def run_episode(
 ) -> dict[str, float]:
     """One episode from ``env.reset(seed=seed)``; returns its metrics (NaN where one does
     not apply) and fills ``trace``.  The policy is told the episode's start."""
-    rover = env.unwrapped
+    rover = rover_env(env)
     observation, info = env.reset(seed=seed)
     fronts = [info["wheel_centres"][WHEEL_ORDER.index(f"front_{s}"), 0] for s in SIDES]
     middles = [WHEEL_ORDER.index(f"middle_{s}") for s in SIDES]
-    estimating = isinstance(policy, SMACPolicy)
-    contact_angles = isinstance(policy, ContactAnglePolicy)
     oracle = OracleSpeedPolicy(env) if trace is not None else None
     infos, location_errors, angle_errors, total = [], [], [], 0.0
+    source = policy if isinstance(policy, Estimating) else None
+    estimates: Estimates | None = None
     while True:
         action, _ = policy.predict(observation, episode_start=not infos, deterministic=True)
         # the estimates from this observation vs the truth when it was taken
-        if estimating:
-            location_errors += [policy.position_estimate(s) - info["wheel_centres"][k, 0]
-                                for s, k in zip(SIDES, middles, strict=True)]
-        if contact_angles:
-            angle_errors.append(policy.contact_angles - info["contact_angle"])
+        estimates = source.estimates() if source is not None else None
+        if estimates is not None and estimates.wheel_centres is not None:
+            location_errors += [estimates.wheel_centres[k, 0] - info["wheel_centres"][k, 0]
+                                for k in middles]
+        if estimates is not None and estimates.contact_angles is not None:
+            angle_errors.append(estimates.contact_angles - info["contact_angle"])
         if trace is not None and oracle is not None:
-            _record(trace, policy, oracle, observation, info, len(infos), np.asarray(action))
+            _record(trace, estimates, oracle, observation, info, len(infos), np.asarray(action))
         observation, reward, terminated, truncated, info = env.step(action)
         infos.append(info)
         total += reward
@@ -115,17 +113,18 @@ def run_episode(
         "localization_rmse_cm": nan,
         "contact_angle_rmse_deg": nan,
     }
-    if contact_angles:
+    if angle_errors:
         result["contact_angle_rmse_deg"] = float(np.degrees(metrics.rmse(
             metrics.finite(np.concatenate(angle_errors)))))
-    if estimating:
+    if location_errors:
+        result["localization_rmse_cm"] = 100 * metrics.rmse(location_errors)
+    if estimates is not None and estimates.profiles is not None:
         radius = rover.geometry.wheel_radius
         paths = [rover.terrain.wheel_centre_path(radius, s) for s in SIDES]
         result["terrain_rmse_cm"] = 100 * metrics.profile_rmse(
-            [policy.estimated_profile(s) for s in SIDES], paths, fronts)
-        result["localization_rmse_cm"] = 100 * metrics.rmse(location_errors)
+            [estimates.profiles[s] for s in SIDES], paths, fronts)
         if trace is not None:
-            trace.profile = policy.estimated_profile("left")
+            trace.profile = estimates.profiles["left"]
             trace.true_path = paths[0]
     return result
 

@@ -8,10 +8,12 @@
   the simulator's true contact angles;
 - `LearnedPolicy`: a model trained by ``agents/train.py`` (loading one needs the
   ``rl`` extra);
-- `make_policy`: any of them by name.
+- `make_policy`: any of them by name;
+- `Estimates` / `Estimating`: the optional ``estimates()`` a policy offers for the
+  evaluation to score (SMAC and the contact-angle policy do).
 """
 
-from smac_gym.policies.base import Policy
+from smac_gym.policies.base import Estimates, Estimating, Policy
 from smac_gym.policies.classical import OracleSpeedPolicy, SMACPolicy, UniformSpeedPolicy
 from smac_gym.policies.learned import LearnedPolicy
 from smac_gym.policies.registry import LEARNED, POLICIES, make_policy
@@ -21,6 +23,8 @@ __all__ = [
     "LEARNED",
     "ContactAngleOraclePolicy",
     "ContactAnglePolicy",
+    "Estimates",
+    "Estimating",
     "POLICIES",
     "LearnedPolicy",
     "OracleSpeedPolicy",

@@ -18,15 +18,25 @@ policy that still believes it is on the previous course.
 
 ``state`` is SB3's recurrent state; the policies here keep their memory
 themselves and hand ``state`` back unchanged.
+
+Estimates.  A policy that estimates something the evaluation can score
+(where its wheels are, the terrain's profile, the contact angles) may also
+offer ``estimates()`` (`Estimating`), returning an `Estimates` of its belief
+after the latest ``predict``; `smac_gym.evaluation` then reports the errors
+against the ground truth.  SMAC and the contact-angle policy implement it.
 """
 
 from __future__ import annotations
 
-from typing import Any, Protocol, runtime_checkable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Protocol, cast, runtime_checkable
 
 import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
+
+if TYPE_CHECKING:  # the policies need the env's type, not PyBullet at import
+    from smac_gym.rover.env import RoverEnv
 
 
 @runtime_checkable
@@ -41,6 +51,30 @@ class Policy(Protocol):
         deterministic: bool = False,
     ) -> tuple[NDArray[np.float32], Any]:
         """The action for ``observation`` and the (unchanged) ``state``."""
+        ...
+
+
+@dataclass(frozen=True)
+class Estimates:
+    """A policy's estimates after its latest ``predict`` (world frame, SI units); None: not
+    estimated.  Arrays are the policy's copies."""
+
+    wheel_centres: NDArray[np.float64] | None = None
+    """(6, 2) x, z of each wheel centre, m, in `WHEEL_ORDER`."""
+    profiles: dict[str, tuple[NDArray[np.float64], NDArray[np.float64]]] | None = None
+    """Per side, the estimated wheel-centre path (x, z), m."""
+    beliefs: dict[str, tuple[NDArray[np.float64], NDArray[np.float64]]] | None = None
+    """Per side, a localization belief: (grid x in m, probabilities)."""
+    contact_angles: NDArray[np.float64] | None = None
+    """(6,) rad, each wheel's contact angle, in `WHEEL_ORDER`."""
+
+
+@runtime_checkable
+class Estimating(Protocol):
+    """A policy that says what it estimates (optional, beside `Policy`)."""
+
+    def estimates(self) -> Estimates:
+        """Its estimates after the latest ``predict``."""
         ...
 
 
@@ -84,3 +118,16 @@ def single_observation(observation: NDArray, shape: tuple[int, ...]) -> NDArray:
         raise ValueError(f"this policy drives one environment: pass one raw observation of "
                          f"shape {shape}, got {observation.shape}")
     return observation
+
+
+def rover_env(env: gym.Env) -> RoverEnv:
+    """The `RoverEnv` under ``env``'s wrappers, typed.
+
+    Raises:
+        TypeError: ``env`` is not a smac_gym rover env.
+    """
+    rover = env.unwrapped
+    if not callable(getattr(rover, "ground_truth", None)) or not hasattr(rover, "geometry"):
+        raise TypeError(f"a wheel-speed policy needs a smac_gym rover env (gym.make("
+                        f"'smac_gym/RockerBogie-v0'), ...), got {type(rover).__name__}")
+    return cast("RoverEnv", rover)

@@ -12,8 +12,14 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-from smac_gym.policies.base import check_raw_observation, single_observation, starts_episode
-from smac_gym.rover.geometry import SIDES, WHEEL_ORDER
+from smac_gym.policies.base import (
+    Estimates,
+    check_raw_observation,
+    rover_env,
+    single_observation,
+    starts_episode,
+)
+from smac_gym.rover.geometry import SIDES, WHEEL_ORDER, side_wheels
 from smac_gym.smac.controller import WheelSpeedController
 from smac_gym.smac.estimator import SMACEstimator, SMACParams
 from smac_gym.smac.kinematics import PlanarKinematics
@@ -33,10 +39,10 @@ class UniformSpeedPolicy:
     """
 
     def __init__(self, env: gym.Env, speed: float | None = None) -> None:
-        rover = env.unwrapped
-        speed = rover.target_speed if speed is None else speed  # type: ignore[attr-defined]
-        omega = speed / rover.geometry.wheel_radius  # type: ignore[attr-defined]
-        command = omega / rover.max_wheel_speed  # type: ignore[attr-defined]
+        rover = rover_env(env)
+        speed = rover.target_speed if speed is None else speed
+        omega = speed / rover.geometry.wheel_radius
+        command = omega / rover.max_wheel_speed
         if not 0.0 < command <= 1.0:
             raise ValueError(f"speed {speed} m/s is outside the wheels' range")
         self.action = np.full(len(WHEEL_ORDER), command, dtype=np.float32)
@@ -61,18 +67,17 @@ class _SpeedControllerPolicy:
     def __init__(self, env: gym.Env, speed: float | None, deadband: float = 0.0) -> None:
         self.env = env
         self.deadband = deadband
-        self.rover = rover = env.unwrapped
-        self.speed = rover.target_speed if speed is None else speed  # type: ignore[attr-defined]
-        self.kinematics = PlanarKinematics(rover.geometry)  # type: ignore[attr-defined]
+        self.rover = rover = rover_env(env)
+        self.speed = rover.target_speed if speed is None else speed
+        self.kinematics = PlanarKinematics(rover.geometry)
         self.controller = WheelSpeedController(
-            self.kinematics.links, rover.geometry.wheel_radius,  # type: ignore[attr-defined]
-            rover.max_wheel_speed)  # type: ignore[attr-defined]
+            self.kinematics.links, rover.geometry.wheel_radius,
+            rover.max_wheel_speed)
         self._in_episode = False
-        self._observation_shape = rover.observation_space.shape  # type: ignore[attr-defined]
+        self._observation_shape = rover.observation_space.shape
         self.last_command = np.zeros(len(WHEEL_ORDER))
         # where the controller's (front, middle, rear) of each side go in WHEEL_ORDER
-        self._wheel_index = {side: [WHEEL_ORDER.index(f"{p}_{side}") for p in
-                                    ("front", "middle", "rear")] for side in SIDES}
+        self._wheel_index = {side: side_wheels(side) for side in SIDES}
 
     def _action(self, profiles: dict[str, TerrainProfile], fronts: dict[str, float]) -> NDArray:
         omega = np.zeros(len(WHEEL_ORDER))
@@ -80,7 +85,7 @@ class _SpeedControllerPolicy:
             omega[self._wheel_index[side]] = self.controller.wheel_speeds(
                 profiles[side], fronts[side], side, self.speed, self.rover.dt)
         if self.deadband > 0:  # deviations from the nominal speed shrink by the dead-band
-            nominal = self.speed / self.rover.geometry.wheel_radius  # type: ignore[attr-defined]
+            nominal = self.speed / self.rover.geometry.wheel_radius
             deviation = omega - nominal
             omega = nominal + np.sign(deviation) * np.maximum(np.abs(deviation) - self.deadband, 0)
         self.last_command = omega
@@ -121,10 +126,10 @@ class SMACPolicy(_SpeedControllerPolicy):
         check_raw_observation(env, "SMACPolicy")
         super().__init__(env, speed, deadband)
         self.params = SMACParams(**params)
-        radius = self.rover.geometry.wheel_radius  # type: ignore[attr-defined]
+        radius = self.rover.geometry.wheel_radius
         self.estimator = SMACEstimator(
-            self.kinematics, radius, self.rover.obs_slices,  # type: ignore[attr-defined]
-            self.rover.suspension_names, self.params,  # type: ignore[attr-defined]
+            self.kinematics, radius, self.rover.obs_slices,
+            self.rover.suspension_names, self.params,
             # an encoder step longer than this is impossible: 3x the fastest roll per tick
             max_roll=MAX_ROLL_FACTOR * self.rover.max_wheel_speed * self.rover.dt * radius)
 
@@ -132,7 +137,7 @@ class SMACPolicy(_SpeedControllerPolicy):
         """Start a new episode from its first observation (the env's start pose anchors it)."""
         self._in_episode = True
         self.controller.reset()
-        x, _, z = self.rover.start_pose["position"]  # type: ignore[attr-defined]
+        x, _, z = self.rover.start_pose["position"]
         self.estimator.reset(self._single(observation), float(x), float(z))
 
     def predict(
@@ -168,10 +173,23 @@ class SMACPolicy(_SpeedControllerPolicy):
         localizer = self.estimator.localizers[side]
         return localizer.grid, localizer.belief.copy()
 
+    def estimates(self) -> Estimates:
+        """The wheel centres, profiles and beliefs of the current estimate (`Estimating`)."""
+        centres = np.empty((len(WHEEL_ORDER), 2))
+        for side in SIDES:
+            x = self.estimator.position(side)
+            z = self.estimator.profiles[side].height(x)
+            (fx, fz), (bx, bz) = self.estimator.offsets[side]
+            centres[side_wheels(side)] = [[x + fx, z + fz], [x, z], [x + bx, z + bz]]
+        profiles = {side: self.estimated_profile(side) for side in SIDES}
+        return Estimates(wheel_centres=centres,
+                         profiles={side: (x.copy(), z.copy()) for side, (x, z) in profiles.items()},
+                         beliefs={side: self.belief(side) for side in SIDES})
+
 
 class OracleSpeedPolicy(_SpeedControllerPolicy):
     """The SMAC controller fed the truth: the terrain's true wheel-centre paths and the
-    true front wheel positions from the simulator.  The upper bound of what terrain
+    true front wheel positions (`RoverEnv.ground_truth`).  The upper bound of what terrain
     knowledge can buy with this controller.
 
     Args:
@@ -193,9 +211,9 @@ class OracleSpeedPolicy(_SpeedControllerPolicy):
         deterministic: bool = False,
     ) -> tuple[NDArray[np.float32], Any]:
         """The controller's action from the true paths and wheel positions."""
-        terrain = self.rover.terrain  # type: ignore[attr-defined]
+        terrain = self.rover.terrain
         if terrain is not self._terrain:
-            radius = self.rover.geometry.wheel_radius  # type: ignore[attr-defined]
+            radius = self.rover.geometry.wheel_radius
             self.paths = {side: TerrainProfile.from_samples(*terrain.wheel_centre_path(radius,
                                                                                         side))
                           for side in SIDES}
@@ -203,6 +221,6 @@ class OracleSpeedPolicy(_SpeedControllerPolicy):
         if self._new_episode(episode_start):
             self._in_episode = True
             self.controller.reset()
-        centres = self.rover.sim.state().wheel_centres  # type: ignore[attr-defined]
+        centres = self.rover.ground_truth().wheel_centres
         fronts = {side: float(centres[k, 0]) for side, k in zip(SIDES, self._front, strict=True)}
         return self._action(self.paths, fronts), state

@@ -6,8 +6,8 @@ encoders' speeds; `smac_gym.traction.estimator` turns them into each wheel's
 contact angle, low-passed (`SMOOTHING`), and `smac_gym.traction.controller`
 into wheel speeds that let the wheels of each side move as the rigid
 suspension allows at the nominal speed.  `ContactAngleOraclePolicy` runs the
-same controller on the simulator's true contact angles (from its contact
-points), pitch and suspension angles: the approach's upper bound.
+same controller on the env's true contact angles (`RoverEnv.ground_truth`),
+pitch and suspension angles: the approach's upper bound.
 """
 
 from __future__ import annotations
@@ -18,8 +18,14 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-from smac_gym.policies.base import check_raw_observation, single_observation, starts_episode
-from smac_gym.rover.geometry import SIDES, WHEEL_ORDER
+from smac_gym.policies.base import (
+    Estimates,
+    check_raw_observation,
+    rover_env,
+    single_observation,
+    starts_episode,
+)
+from smac_gym.rover.geometry import SIDES, WHEEL_ORDER, side_wheels
 from smac_gym.smac.kinematics import PlanarKinematics
 from smac_gym.traction.controller import side_wheel_speeds
 from smac_gym.traction.estimator import ContactAngleEstimator
@@ -41,13 +47,12 @@ class _ContactAngleControl:
 
     def __init__(self, env: gym.Env, speed: float | None = None, deadband: float = 0.05) -> None:
         check_raw_observation(env, type(self).__name__)
-        self.rover = rover = env.unwrapped
-        self.speed = rover.target_speed if speed is None else speed  # type: ignore[attr-defined]
+        self.rover = rover = rover_env(env)
+        self.speed = rover.target_speed if speed is None else speed
         self.deadband = deadband
-        self.kinematics = PlanarKinematics(rover.geometry)  # type: ignore[attr-defined]
-        self._shape = rover.observation_space.shape  # type: ignore[attr-defined]
-        self._index = {side: [WHEEL_ORDER.index(f"{p}_{side}") for p in ("front", "middle", "rear")]
-                       for side in SIDES}
+        self.kinematics = PlanarKinematics(rover.geometry)
+        self._shape = rover.observation_space.shape
+        self._index = {side: side_wheels(side) for side in SIDES}
         #: (6,) rad, in `WHEEL_ORDER`: the contact angles the controller used last.
         self.contact_angles = np.zeros(len(WHEEL_ORDER))
         self.last_command = np.zeros(len(WHEEL_ORDER))
@@ -55,7 +60,7 @@ class _ContactAngleControl:
     def _action(self, pitch: float, angles: NDArray[np.float64]) -> NDArray[np.float32]:
         """The action that moves each side's wheels as the suspension allows over
         `contact_angles`, at body ``pitch`` (rad) and suspension ``angles`` (rad)."""
-        radius = self.rover.geometry.wheel_radius  # type: ignore[attr-defined]
+        radius = self.rover.geometry.wheel_radius
         omega = np.zeros(len(WHEEL_ORDER))
         for side in SIDES:
             index = self._index[side]
@@ -65,7 +70,7 @@ class _ContactAngleControl:
         nominal = self.speed / radius
         deviation = omega - nominal
         omega = nominal + np.sign(deviation) * np.maximum(np.abs(deviation) - self.deadband, 0.0)
-        limit = self.rover.max_wheel_speed  # type: ignore[attr-defined]
+        limit = self.rover.max_wheel_speed
         self.last_command = np.clip(omega, -limit, limit)
         return (self.last_command / limit).astype(np.float32)
 
@@ -83,10 +88,10 @@ class ContactAnglePolicy(_ContactAngleControl):
     def __init__(self, env: gym.Env, speed: float | None = None, deadband: float = 0.05) -> None:
         super().__init__(env, speed, deadband)
         rover = self.rover
-        self.estimator = ContactAngleEstimator(rover.geometry)  # type: ignore[attr-defined]
-        slices = rover.obs_slices  # type: ignore[attr-defined]
+        self.estimator = ContactAngleEstimator(rover.geometry)
+        slices = rover.obs_slices
         self._pitch, self._gyro = slices["imu_pitch"], slices["imu_angular_velocity"]
-        self._angles = [slices[name] for name in rover.suspension_names]  # type: ignore[attr-defined]
+        self._angles = [slices[name] for name in rover.suspension_names]
         self._speeds = slices["wheel_speed"]
         self._last_angles: NDArray[np.float64] | None = None
 
@@ -103,7 +108,7 @@ class ContactAnglePolicy(_ContactAngleControl):
         if starts_episode(episode_start) or self._last_angles is None:
             self.reset()
             self._last_angles = angles
-        rates = (angles - self._last_angles) / self.rover.dt  # type: ignore[attr-defined]
+        rates = (angles - self._last_angles) / self.rover.dt
         self._last_angles = angles
         pitch = float(observation[self._pitch][0])
         pitch_rate = float(observation[self._gyro][1])  # body y: positive pitches the nose down
@@ -111,6 +116,10 @@ class ContactAnglePolicy(_ContactAngleControl):
                                          observation[self._speeds])
         self.contact_angles += SMOOTHING * (estimate - self.contact_angles)
         return self._action(pitch, angles), state
+
+    def estimates(self) -> Estimates:
+        """The contact angles the controller used last (`Estimating`)."""
+        return Estimates(contact_angles=self.contact_angles.copy())
 
     def reset(self) -> None:
         """Forget the estimate (level ground), as at power-up; the next call starts afresh."""
@@ -121,7 +130,7 @@ class ContactAnglePolicy(_ContactAngleControl):
 
 class ContactAngleOraclePolicy(_ContactAngleControl):
     """The contact-angle controller fed the truth: the simulator's contact angles
-    (`RoverState.contact_angles`: which wheels touch from its contact points, the angle
+    (`RoverEnv.ground_truth`: which wheels touch from its contact points, the angle
     from the ground under them), body pitch and suspension angles.  A wheel in the air keeps
     its last angle.  The upper bound of what contact angles buy with this controller.
 
@@ -142,9 +151,7 @@ class ContactAngleOraclePolicy(_ContactAngleControl):
         single_observation(observation, self._shape)
         if starts_episode(episode_start):
             self.contact_angles[:] = 0.0
-        truth = self.rover.sim.state()  # type: ignore[attr-defined]
+        truth = self.rover.ground_truth()
         touching = np.isfinite(truth.contact_angles)
         self.contact_angles[touching] = truth.contact_angles[touching]
-        forward = truth.rotation[:, 0]
-        pitch = float(np.arctan2(-forward[2], np.hypot(forward[0], forward[1])))
-        return self._action(pitch, truth.suspension_angles), state
+        return self._action(truth.pitch, truth.suspension_angles), state

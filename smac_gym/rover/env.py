@@ -13,12 +13,13 @@ from numpy.typing import NDArray
 
 from smac_gym.rover.assets import urdf_path
 from smac_gym.rover.checks import count, real
-from smac_gym.rover.geometry import SIDES, WHEEL_ORDER, RoverGeometry
+from smac_gym.rover.geometry import SIDES, WHEEL_ORDER, RoverGeometry, side_wheels
 from smac_gym.rover.ground import Ground
 from smac_gym.rover.reward import RewardWeights
 from smac_gym.rover.sensors import NoiseModel, Sensors, roll_pitch
-from smac_gym.rover.sim import SIM_HZ, SOLVER_ITERATIONS, RoverSim, RoverState
+from smac_gym.rover.sim import SIM_HZ, SOLVER_ITERATIONS, RoverSim
 from smac_gym.rover.soil import Soil
+from smac_gym.rover.state import GroundTruth, RoverState, StepResult
 from smac_gym.rover.terrain import COURSE_X, PRESETS, Terrain
 
 #: Tip-over threshold on |roll| and |pitch|, rad.
@@ -254,8 +255,9 @@ class RoverEnv(gym.Env):
         if ground is not None:
             self.sim.set_ground(ground)
         self._load_course()
-        self.sim.reset(x_offset=self.np_random.uniform(-START_X_SPREAD, START_X_SPREAD))
-        self._state = self.sim.state()
+        start_soil = self.sim.reset(x_offset=self.np_random.uniform(-START_X_SPREAD,
+                                                                    START_X_SPREAD))
+        self._state = self.sim.state(start_soil)
         self._command = np.zeros(len(WHEEL_ORDER))
         self._distance = 0.0
         readings = self.sensors.reset(self._state, self.np_random)
@@ -267,7 +269,7 @@ class RoverEnv(gym.Env):
             "base_position": self._state.base_position.copy(),
             "wheel_centres": self._state.wheel_centres.copy(),
             "contact_angle": self._state.contact_angles.copy(),
-            "sinkage": self.sim.soil_readings["sinkage"].copy(),
+            "sinkage": start_soil.sinkage.copy(),
             "terrain": self.terrain.name,
             "ground": self.ground.name,
         }
@@ -315,13 +317,13 @@ class RoverEnv(gym.Env):
         self._command = self._check_action(action)
         before = self._state
         self.sim.command_wheel_speeds(self._command * self.max_wheel_speed)
-        torque, power, energy = self.sim.run(self.substeps)
-        self._state = after = self.sim.state()
+        result = self.sim.run(self.substeps)
+        self._state = after = self.sim.state(result.soil)
         observation = self._get_obs(self.sensors.read(after, self.np_random))
-        info = self._get_info(before, after, torque, power, energy)
+        info = self._get_info(before, after, result)
         failure = info["tipped_over"] or info["off_course"]
         terms = self.weights.terms(info["progress"], float(np.sum(np.abs(info["slip_velocity"])))
-                                   * self.dt, energy, info["is_success"], failure)
+                                   * self.dt, result.energy, info["is_success"], failure)
         info["reward_terms"] = terms
         terminated = info["is_success"] or failure
         if self.render_mode == "human":
@@ -371,10 +373,8 @@ class RoverEnv(gym.Env):
         rim_speed = rolled * self.geometry.wheel_radius / self.dt
         return rim_speed, centre_speed
 
-    def _get_info(
-        self, before: RoverState, after: RoverState, torque: NDArray, power: NDArray,
-        energy: float,
-    ) -> dict[str, Any]:
+    def _get_info(self, before: RoverState, after: RoverState,
+                  result: StepResult) -> dict[str, Any]:
         roll, pitch = roll_pitch(after.rotation)
         rim_speed, centre_speed = self._wheel_speeds(before, after)
         slip = rim_speed - centre_speed
@@ -387,15 +387,15 @@ class RoverEnv(gym.Env):
                                             1e-3),
             "wheel_speed": after.wheel_speeds.copy(),
             "wheel_speed_command": self._command * self.max_wheel_speed,
-            "wheel_torque": torque,
-            "wheel_power": power,
+            "wheel_torque": result.wheel_torque,
+            "wheel_power": result.wheel_power,
             "contact_normal_force": after.contact_forces.copy(),
             "contact_angle": after.contact_angles.copy(),
-            **{key: value.copy() for key, value in self.sim.soil_readings.items()},
+            **result.soil.as_info(),
             "wheel_centres": after.wheel_centres.copy(),
             "base_position": after.base_position.copy(),
             "base_orientation": after.base_orientation.copy(),
-            "energy": energy,
+            "energy": result.energy,
             "progress": float(step_xy[0]),
             "distance_travelled": self._distance,
             "is_success": bool(x >= self.terrain.goal_x),
@@ -405,6 +405,35 @@ class RoverEnv(gym.Env):
                 or not COURSE_X[0] + OFF_TRACK_END < x < COURSE_X[1] - OFF_TRACK_END
             ),
         }
+
+    # ------------------------------------------------------------ ground truth
+    def ground_truth(self) -> GroundTruth:
+        """The simulator's truth at the latest observation (after the last ``reset`` or ``step``).
+
+        For oracles and the evaluation: a policy under test reads the
+        observation only.  The arrays are copies.
+
+        Raises:
+            RuntimeError: before the first ``reset``, or after ``close``.
+        """
+        if self._state is None:
+            self._check_open()
+            raise RuntimeError("call reset() before ground_truth()")
+        state = self._state
+        forward = state.rotation[:, 0]
+        height = np.zeros(len(WHEEL_ORDER))
+        for side in SIDES:
+            wheels = side_wheels(side)
+            height[wheels] = self.terrain.height(state.wheel_centres[wheels, 0], side)
+        return GroundTruth(
+            wheel_centres=state.wheel_centres.copy(),
+            contact_angles=state.contact_angles.copy(),
+            contact_forces=state.contact_forces.copy(),
+            terrain_height=height,
+            pitch=float(np.arctan2(-forward[2], np.hypot(forward[0], forward[1]))),
+            suspension_angles=state.suspension_angles.copy(),
+            terrain=self.terrain,
+        )
 
     # ----------------------------------------------------------------- render
     def render(self) -> NDArray[np.uint8] | None:

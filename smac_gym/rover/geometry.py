@@ -32,6 +32,13 @@ WHEEL_ORDER: tuple[str, ...] = (
     "rear_right",
 )
 SIDES: tuple[str, str] = ("left", "right")
+#: A side's wheels, front to rear (a wheel's name is ``<position>_<side>``).
+WHEEL_POSITIONS: tuple[str, str, str] = ("front", "middle", "rear")
+
+
+def side_wheels(side: str) -> list[int]:
+    """Indices in `WHEEL_ORDER` of ``side``'s front, middle and rear wheels."""
+    return [WHEEL_ORDER.index(f"{position}_{side}") for position in WHEEL_POSITIONS]
 
 
 def wheel_link(wheel: str) -> str:
@@ -276,7 +283,7 @@ class RoverGeometry:
         pitch_rotation = rotation_about(np.array([0.0, 1.0, 0.0]), pitch)
         centre = {
             pos: pitch_rotation @ self.wheel_position(f"{pos}_{side}", angles)
-            for pos in ("front", "middle", "rear")
+            for pos in WHEEL_POSITIONS
         }
         delta_front = (centre["front"] - centre["middle"])[[0, 2]]
         delta_rear = (centre["rear"] - centre["middle"])[[0, 2]]

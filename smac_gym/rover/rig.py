@@ -7,7 +7,7 @@ carriage leaves the wheel free to move vertically under a dead load.  The
 carriage's motor force is the drawbar pull (the soil pushes the wheel forward by
 it), the wheel motor's torque the driving torque, and the wheel's sinkage comes
 from the soil model's contact.  The soil forces go through the simulator's own
-path (`smac_gym.rover.sim.apply_soil_forces` and `smac_gym.rover.soil_track`),
+path (`smac_gym.rover.soil_coupling.apply_soil_forces` and `smac_gym.rover.soil_track`),
 so the rig checks the model *and* its coupling to PyBullet.
 """
 
@@ -18,9 +18,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from smac_gym.rover.console import quiet
-from smac_gym.rover.sim import GRAVITY, SIM_HZ, apply_soil_forces
+from smac_gym.rover.sim import SIM_HZ
 from smac_gym.rover.soil import Soil, wheel_soil_forces
+from smac_gym.rover.soil_coupling import apply_soil_forces
 from smac_gym.rover.soil_track import SoilTracks
+from smac_gym.rover.state import GRAVITY
 from smac_gym.rover.terrain import Terrain
 
 with quiet(2):

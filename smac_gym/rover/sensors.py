@@ -33,7 +33,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from smac_gym.rover.checks import real
-from smac_gym.rover.sim import GRAVITY, RoverState
+from smac_gym.rover.state import GRAVITY, RoverState
 
 
 @dataclass(frozen=True)

@@ -60,15 +60,15 @@ def test_smac_reads_only_the_observation(make_env):
     rover = env.unwrapped
     policy = SMACPolicy(env)
     obs, _ = env.reset(seed=0)
-    real_state = rover.sim.state
+    real_truth, real_state = rover.ground_truth, rover.sim.state
 
-    def forbidden():
+    def forbidden(*args):
         raise AssertionError("SMAC read the simulator's ground truth")
 
     for _ in range(30):
-        rover.sim.state = forbidden
+        rover.ground_truth = rover.sim.state = forbidden
         action, _ = policy.predict(obs)
-        rover.sim.state = real_state
+        rover.ground_truth, rover.sim.state = real_truth, real_state
         obs, *_ = env.step(action)
 
 

@@ -6,6 +6,7 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 from smac_gym import MAX_EPISODE_STEPS, Terrain
 from smac_gym.rover.geometry import WHEEL_ORDER
+from smac_gym.rover.state import SoilReadings
 from tests.helpers import ENV_IDS, rollout
 
 
@@ -79,7 +80,7 @@ def test_exact_sensors_read_the_truth(make_env, uniform):
     rover = env.unwrapped
     steps = rollout(env, uniform(env), seed=0, max_steps=120)
     obs = steps[-1][0]
-    truth = rover.sim.state()
+    truth = rover.sim.state(SoilReadings.zeros(6))  # rigid ground
     angles = np.concatenate([obs[rover.obs_slices[n]] for n in
                              ("rocker_angle_left", "bogie_angle_left",
                               "rocker_angle_right", "bogie_angle_right")])

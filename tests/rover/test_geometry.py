@@ -4,6 +4,7 @@ import pytest
 from smac_gym.rover.assets import urdf_path
 from smac_gym.rover.geometry import WHEEL_ORDER, RoverGeometry
 from smac_gym.rover.sensors import roll_pitch
+from smac_gym.rover.state import SoilReadings
 
 
 @pytest.fixture(scope="module")
@@ -56,7 +57,7 @@ def test_offsets_match_the_simulator(make_env, uniform):
     worst = 0.0
     for _ in range(150):
         obs, *_, info = env.step(policy.predict(obs)[0])
-        truth = rover.sim.state()
+        truth = rover.sim.state(SoilReadings.zeros(6))  # rigid ground
         angles = dict(zip(rover.geometry.suspension_joints, truth.suspension_angles, strict=True))
         rotation = truth.rotation
         for k, wheel in enumerate(WHEEL_ORDER):

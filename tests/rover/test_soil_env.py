@@ -7,8 +7,8 @@ from gymnasium.utils.env_checker import check_env
 
 from smac_gym import GROUND_PRESETS, SOIL_PRESETS, Ground, Soil, Terrain
 from smac_gym.rover.rig import run_rig
-from smac_gym.rover.sim import SOIL_READINGS
 from smac_gym.rover.soil import equilibrium
+from smac_gym.rover.state import SOIL_READINGS
 from tests.helpers import ENV_ID
 
 SOIL_INFO = SOIL_READINGS

@@ -17,7 +17,7 @@ def drive(env, policy, actions, seed=0):
         obs, *_ = env.step(policy.act() if action is None else action)
         command, _ = policy.predict(obs)
         assert np.isfinite(command).all()
-    return env.unwrapped.sim.state().wheel_centres
+    return env.unwrapped.ground_truth().wheel_centres
 
 
 @pytest.mark.parametrize("left, right", [(-1.0, -1.0), (1.0, -1.0)])

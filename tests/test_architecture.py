@@ -1,19 +1,25 @@
-"""The package's import rules: which subpackage may use which, and where torch and SB3 live.
+"""The package's import rules: which subpackage may use which, and where the heavy
+dependencies live.
 
-The rules (``docs/`` and the README's layout describe the subpackages):
+The rules are import-linter contracts in ``pyproject.toml`` (``[tool.importlinter]``),
+checked on grimp's graph of every import of the package, indirect ones included and
+relative or ``from smac_gym import x`` imports resolved:
 
-- `smac_gym.rover` (the env and its world) uses nothing else of the package;
-- `smac_gym.smac` (estimator, controller) reads the rover's geometry and nothing
-  else: no PyBullet, no env;
-- `smac_gym.policies` uses the rover and SMAC; it reaches `smac_gym.rl` only
-  inside a function, to load a trained model;
-- `smac_gym.evaluation` uses the rover, SMAC and the policies;
-- `smac_gym.rl` (training) is the only subpackage that imports torch,
-  stable-baselines3 or PyYAML;
-- no part of the package imports Ray (``baselines/evaluate.py --backend ray`` does).
+- layers, top to bottom: `smac_gym.rl`, `single_wheel`, `bench`, `soak`; `evaluation`;
+  `wrappers`; `policies`; `smac` and `traction` (independent of each other); `rover`
+  (the env and its world) at the bottom, importing nothing above it;
+- torch, stable-baselines3, PyYAML and tensorboard in `smac_gym.rl` only (a learned
+  policy reaches it inside a function, to load a model); no PyBullet under `smac` or
+  `traction`; Ray nowhere in the package; numba in `smac_gym.rover.jit` only; PyBullet
+  in the modules that build and step the world; matplotlib in `evaluation.plots`.
+
+A graph cannot see an import made by a call (``importlib.import_module``,
+``__import__``): those are refused outright.  ``python -m tests.test_architecture``
+prints the graph between the subpackages.
 """
 
 import ast
+import shutil
 import subprocess
 import sys
 import textwrap
@@ -23,80 +29,97 @@ import pytest
 from tests.helpers import ROOT, SHIPPED
 
 PACKAGE = ROOT / "smac_gym"
-#: The package's parts and the parts each may import (at module level or anywhere).
-ALLOWED = {
-    "rover": {"rover"},
-    "smac": {"smac", "rover.geometry"},
-    "traction": {"traction", "rover.geometry", "smac.kinematics"},
-    "policies": {"policies", "smac", "rover", "traction"},
-    "wrappers": {"wrappers", "policies", "rover"},
-    "evaluation": {"evaluation", "policies", "smac", "rover"},
-    "bench": {"bench", "policies", "rover"},
-    "soak": {"soak", "policies", "rover"},
-    "single_wheel": {"single_wheel", "rover", "evaluation.plots", "evaluation.docs"},
-    "rl": {"rl", "evaluation", "policies", "smac", "rover", "wrappers"},
-}
-#: Imports allowed inside a function only: (importing part, imported part).
-LAZY = {("policies.learned", "rl")}
-#: Third-party modules and the parts that may import them.
-THIRD_PARTY = {
-    "torch": {"rl"}, "stable_baselines3": {"rl"}, "yaml": {"rl"}, "tensorboard": {"rl"},
-    "pybullet": {"rover.sim", "rover.rig", "rover.world", "rover.soil_coupling"},
-    "pybullet_utils": {"rover.sim", "rover.rig", "rover.world"},
-    "matplotlib": {"evaluation.plots"}, "ray": set(),  # Ray: baselines/ only, never the package
+#: What importing a part must not load (in a fresh process).
+NOT_LOADED = {
+    "smac_gym.rover": ("torch", "stable_baselines3", "numba", "ray", "yaml"),
+    "smac_gym.smac": ("pybullet", "torch", "numba", "ray"),
+    "smac_gym.policies": ("torch", "stable_baselines3", "numba", "ray", "pybullet"),
 }
 RL_BLOCKED = ("torch", "stable_baselines3", "yaml")
+#: The import a contract ignores, which must stay inside a function.
+LAZY = ("policies/learned.py", "smac_gym.rl")
 
 
-def modules():
-    """(dotted name below smac_gym, path) of every module of the package."""
-    for path in sorted(PACKAGE.rglob("*.py")):
-        parts = path.relative_to(PACKAGE).with_suffix("").parts
-        parts = parts[:-1] if parts[-1] == "__init__" else parts
-        yield ".".join(parts), path
+def lint(root):
+    """import-linter on the package under ``root`` (its pyproject.toml): (exit code, output)."""
+    result = subprocess.run(
+        [sys.executable, "-c", "import sys; from importlinter.cli import lint_imports_command;"
+         " sys.exit(lint_imports_command())", "--no-cache"],
+        capture_output=True, text=True, cwd=root, timeout=120,
+        env={"PYTHONPATH": str(root), "PATH": "/usr/bin:/bin", "HOME": str(root)})
+    return result.returncode, result.stdout + result.stderr
 
 
-def imports(path):
-    """(imported module, inside a function) for every import statement of a file."""
-    tree = ast.parse(path.read_text())
-    nested = {id(n) for f in ast.walk(tree)
-              if isinstance(f, ast.FunctionDef | ast.AsyncFunctionDef)
-              for n in ast.walk(f) if n is not f}
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Import):
-            names = [alias.name for alias in node.names]
-        elif isinstance(node, ast.ImportFrom) and node.module:
-            names = [node.module]
-        else:
-            continue
-        for name in names:
-            yield name, id(node) in nested
+def dynamic_imports(package):
+    """``file:line`` of every import made by a call in the package's modules."""
+    found = []
+    for path in sorted(package.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Call):
+                name = ast.unparse(node.func)
+                if name in ("__import__", "import_module", "importlib.import_module",
+                            "importlib.__import__"):
+                    found.append(f"{path.relative_to(package.parent)}:{node.lineno}")
+    return found
 
 
-def within(part, allowed):
-    """Whether the dotted ``part`` is one of ``allowed`` or below one of them."""
-    return any(part == a or part.startswith(a + ".") for a in allowed)
+def test_the_import_contracts_hold():
+    code, output = lint(ROOT)
+    assert code == 0, output
+    assert "0 broken" in output
 
 
-def test_subpackages_import_only_what_their_layer_allows():
-    broken = []
-    for name, path in modules():
-        if not name:
-            continue  # smac_gym/__init__.py: registration and re-exports of the rover's names
-        top = name.split(".")[0]
-        for imported, lazy in imports(path):
-            if imported.startswith("smac_gym."):
-                target = imported.removeprefix("smac_gym.")
-                if within(target, ALLOWED[top]):
-                    continue
-                if lazy and any(within(name, [a]) and within(target, [b]) for a, b in LAZY):
-                    continue
-                broken.append(f"smac_gym.{name} imports {imported}")
-            else:
-                root = imported.split(".")[0]
-                if root in THIRD_PARTY and not within(name, THIRD_PARTY[root]):
-                    broken.append(f"smac_gym.{name} imports {imported}")
-    assert not broken, "import rules broken:\n" + "\n".join(broken)
+def test_no_import_is_made_by_a_call():
+    assert dynamic_imports(PACKAGE) == []
+
+
+def test_the_ignored_import_of_rl_is_made_inside_a_function():
+    path, module = LAZY
+    tree = ast.parse((PACKAGE / path).read_text())
+    inside = {id(n) for f in ast.walk(tree) if isinstance(f, ast.FunctionDef)
+              for n in ast.walk(f)}
+    imports = [n for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)
+               and (n.module or "").startswith(module)]
+    assert imports and all(id(n) in inside for n in imports)
+
+
+@pytest.mark.parametrize("part", sorted(NOT_LOADED))
+def test_importing_a_part_loads_none_of_the_heavy_dependencies(part):
+    script = (f"import sys, {part}; print(sorted(m for m in {NOT_LOADED[part]!r} "
+              "if m in sys.modules))")
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                            cwd=ROOT, timeout=120, check=True)
+    assert result.stdout.strip() == "[]", f"importing {part} loads {result.stdout.strip()}"
+
+
+#: Imports that break the rules in ways a check of direct, absolute imports misses:
+#: (file, line appended, what must catch it).
+EVASIONS = [
+    ("traction/controller.py", "from .. import policies", "Layers"),
+    ("rover/terrain.py", "from smac_gym import policies", "Layers"),
+    ("rover/terrain.py", "import importlib; importlib.import_module('smac_gym.policies')",
+     "call"),
+    ("traction/estimator.py", "import numba", "numba"),
+    ("smac/terrain_profile.py", "import smac_gym.rover.world", "no PyBullet"),
+]
+
+
+@pytest.mark.parametrize("path, line, caught_by", EVASIONS,
+                         ids=["relative", "from-package", "importlib", "numba", "indirect"])
+def test_each_known_evasion_is_caught(tmp_path, path, line, caught_by):
+    shutil.copytree(PACKAGE, tmp_path / "smac_gym",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copy(ROOT / "pyproject.toml", tmp_path)
+    target = tmp_path / "smac_gym" / path
+    target.write_text(target.read_text() + "\n" + line + "\n")
+    if caught_by == "call":
+        assert dynamic_imports(tmp_path / "smac_gym") == [f"smac_gym/{path}:" + str(
+            len(target.read_text().splitlines()))]
+        return
+    code, output = lint(tmp_path)
+    assert code != 0, output
+    broken = [row for row in output.splitlines() if "BROKEN" in row]
+    assert any(caught_by in row for row in broken) or caught_by in output, output
 
 
 @pytest.mark.integration
@@ -156,3 +179,27 @@ def test_the_public_imports_of_the_readme_keep_working():
                                      UniformSpeedPolicy, make_policy, ResidualSpeedAction,
                                      SMACInfo))
     assert issubclass(SMACPolicy, Policy) and smac_gym.__version__
+
+
+def subpackage_graph():
+    """{part: the parts it imports}, for the package's subpackages and top-level modules."""
+    import grimp
+
+    graph = grimp.build_graph("smac_gym")
+    parts = sorted({m.split(".")[1] for m in graph.modules if m.count(".") >= 1})
+    edges = {}
+    for part in parts:
+        imported = set()
+        for module in graph.find_descendants(f"smac_gym.{part}") | {f"smac_gym.{part}"}:
+            for target in graph.find_modules_directly_imported_by(module):
+                if target.startswith("smac_gym.") and target.split(".")[1] != part:
+                    imported.add(target.split(".")[1])
+        edges[part] = sorted(imported)
+    return edges
+
+
+if __name__ == "__main__":
+    for part, imported in sorted(subpackage_graph().items(), key=lambda kv: len(kv[1])):
+        names = [f"{name} (inside a function)" if (part, name) == ("policies", "rl") else name
+                 for name in imported]
+        print(f"smac_gym.{part:<13} imports {', '.join(names) or '(nothing of the package)'}")

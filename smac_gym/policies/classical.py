@@ -20,9 +20,9 @@ from smac_gym.policies.base import (
     starts_episode,
 )
 from smac_gym.rover.geometry import SIDES, WHEEL_ORDER, side_wheels
+from smac_gym.rover.kinematics import PlanarKinematics
 from smac_gym.smac.controller import WheelSpeedController
 from smac_gym.smac.estimator import SMACEstimator, SMACParams
-from smac_gym.smac.kinematics import PlanarKinematics
 from smac_gym.smac.terrain_profile import TerrainProfile
 
 #: An encoder step beyond this many times what the wheel can roll in a tick is a bad reading.

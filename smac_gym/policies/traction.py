@@ -26,7 +26,7 @@ from smac_gym.policies.base import (
     starts_episode,
 )
 from smac_gym.rover.geometry import SIDES, WHEEL_ORDER, side_wheels
-from smac_gym.smac.kinematics import PlanarKinematics
+from smac_gym.rover.kinematics import PlanarKinematics
 from smac_gym.traction.controller import side_wheel_speeds
 from smac_gym.traction.estimator import ContactAngleEstimator
 

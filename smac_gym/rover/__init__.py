@@ -3,6 +3,9 @@
 - `smac_gym.rover.assets`: where the URDF models are found;
 - `smac_gym.rover.geometry`: the rover's geometry read from its URDF (the one
   source of truth), and its forward kinematics;
+- `smac_gym.rover.kinematics`: the suspension's planar kinematics (wheel centres and
+  their rates from pitch and suspension angles), read by SMAC and traction control;
+- `smac_gym.rover.jit`: optional compilation by numba (the ``fast`` extra);
 - `smac_gym.rover.terrain`: courses (presets and user profiles);
 - `smac_gym.rover.ground`: contact parameters of the ground (friction, compliance);
 - `smac_gym.rover.world`: building the PyBullet world (the course's heightfield, the

@@ -1,9 +1,8 @@
 """SMAC (Strupler, Pradalier & Siegwart 2012): terrain profiling, localization, wheel speeds.
 
-Pure numpy on the env's observations and the rover's geometry: no PyBullet and
-no env here.
+Pure numpy on the env's observations and the rover's geometry and kinematics
+(`smac_gym.rover.geometry`, `smac_gym.rover.kinematics`): no PyBullet, no env here.
 
-- `smac_gym.smac.kinematics`: suspension angles and pitch to wheel-centre offsets;
 - `smac_gym.smac.terrain_profile`: the profiled wheel-centre path;
 - `smac_gym.smac.localization`: the Markov (grid Bayes) filter;
 - `smac_gym.smac.estimator`: `SMACEstimator`, the three above per side, each tick;

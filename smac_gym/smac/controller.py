@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
-from smac_gym.smac.kinematics import SideLinks
+from smac_gym.rover.kinematics import SideLinks
 from smac_gym.smac.terrain_profile import TerrainProfile
 
 #: Iterations of the rigid-link placements (Newton, falling back to bisection) ...

@@ -40,7 +40,7 @@ from dataclasses import dataclass
 from numpy.typing import NDArray
 
 from smac_gym.rover.geometry import SIDES, WHEEL_ORDER
-from smac_gym.smac.kinematics import SuspensionKinematics, Vec2
+from smac_gym.rover.kinematics import SuspensionKinematics, Vec2
 from smac_gym.smac.localization import MarkovLocalizer, sensor_log_likelihood
 from smac_gym.smac.terrain_profile import TerrainProfile
 

@@ -1,6 +1,7 @@
 """Contact-angle traction control (Iagnemma & Dubowsky): the estimator and the controller.
 
-numpy only: it reads the rover's geometry and SMAC's suspension kinematics, and
-nothing of the simulator or the env.  `smac_gym.policies.traction` makes a
+numpy only (numba, where installed, compiles the estimator's update): it reads the
+rover's geometry and kinematics (`smac_gym.rover`), and nothing of the simulator,
+the env or SMAC.  `smac_gym.policies.traction` makes a
 policy of it.
 """

@@ -5,7 +5,7 @@ do not fight: on each rigid link, the velocities of the two wheel centres (each
 along its ground tangent, at the contact angle γ) must agree along the link.
 For one side, with the bogie carrying the front and middle wheels and a second
 link (the rocker, or the CRAB's body) from the bogie pivot to the rear wheel
-(`smac_gym.smac.kinematics.SideLinks`), in the world-aligned x–z plane:
+(`smac_gym.rover.kinematics.SideLinks`), in the world-aligned x–z plane:
 
 1. the middle wheel's rim speed is the reference, s_m;
 2. the bogie (unit vector u from the middle to the front centre):
@@ -25,7 +25,8 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from smac_gym.smac.kinematics import WHEEL_POSITIONS, PlanarKinematics
+from smac_gym.rover.geometry import WHEEL_POSITIONS
+from smac_gym.rover.kinematics import PlanarKinematics
 
 Triple = tuple[float, float, float]
 #: The cosine below which a wheel's tangent is taken as square to its link (a

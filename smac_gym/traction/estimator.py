@@ -10,7 +10,7 @@ the rate of change of its position relative to the body,
 
     v_i = v_B + d/dt p_i(β, q),
 
-with p_i the suspension's forward kinematics (`smac_gym.smac.kinematics`, from
+with p_i the suspension's forward kinematics (`smac_gym.rover.kinematics`, from
 the URDF), β the body pitch and q the suspension angles.  Iagnemma & Dubowsky
 (2000, "Vehicle wheel-ground contact angle estimation", and *Mobile Robots in
 Rough Terrain*, Springer 2004, ch. 3) solve these rigid-link velocity
@@ -28,7 +28,8 @@ takes the prior for the body velocity, the suspension's rates still used.  At
 rest nothing is observable and the last estimate is held: the method's known
 blind spot.
 
-numpy and numba only (the update is compiled: `_update`); no PyBullet, no env.
+numpy only, no PyBullet, no env; the update (`_update`) is compiled by numba where
+it is installed (`smac_gym.rover.jit`), plain Python otherwise, to the same bit.
 The same code serves both rovers.
 """
 
@@ -38,12 +39,17 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
-from numba import njit
-from numba.extending import register_jitable
 from numpy.typing import NDArray
 
-from smac_gym.rover.geometry import SIDES, WHEEL_ORDER, RoverGeometry
-from smac_gym.smac.kinematics import WHEEL_POSITIONS, PlanarKinematics, centre_rates
+from smac_gym.rover.geometry import SIDES, WHEEL_ORDER, RoverGeometry, side_wheels
+from smac_gym.rover.jit import Compiled
+from smac_gym.rover.kinematics import (
+    PlanarKinematics,
+    _chain_pitch,
+    centre_3d,
+    centre_rates,
+    rotate,
+)
 
 #: Below this mean rim speed of a side's wheels (m/s) the side is at rest: its
 #: contact angles are not observable and the last estimate is held.
@@ -83,8 +89,7 @@ class ContactAngleEstimator:
                                 for plan in plans])
         self._ends = np.stack([plan.ends for plan in plans])
         self._chains = np.stack([plan.chains for plan in plans])
-        self._wheels = np.array([[WHEEL_ORDER.index(f"{position}_{side}")
-                                  for position in WHEEL_POSITIONS] for side in SIDES])
+        self._wheels = np.array([side_wheels(side) for side in SIDES])
         self.reset()
 
     def reset(self) -> None:
@@ -123,7 +128,6 @@ class ContactAngleEstimator:
         return self.contact_angles
 
 
-@njit(cache=True)
 def _update(nodes: NDArray[np.float64], ends: NDArray[np.int64], chains: NDArray[np.float64],
             wheels: NDArray[np.int64], radius: float, pitch: float, pitch_rate: float,
             angles: NDArray[np.float64], angle_rates: NDArray[np.float64],
@@ -136,7 +140,7 @@ def _update(nodes: NDArray[np.float64], ends: NDArray[np.int64], chains: NDArray
     times the arithmetic.  One call per tick, arrays only: the call itself, made after
     a physics step has emptied the CPU's caches, costs as much as the work.
     ``_update.py_func`` is the same code run as Python.  numba's cache follows this
-    file only: after editing the compiled functions of `smac_gym.smac.kinematics`,
+    file only: after editing the compiled functions of `smac_gym.rover.kinematics`,
     delete ``smac_gym/traction/__pycache__`` (the tests catch a stale cache).
     """
     rates = np.empty((3, 3))
@@ -146,7 +150,6 @@ def _update(nodes: NDArray[np.float64], ends: NDArray[np.int64], chains: NDArray
         _update_side(rates, wheels[side], radius, pitch, motors, velocity[side], contact_angles)
 
 
-@register_jitable
 def _update_side(rates: NDArray[np.float64], wheels: NDArray[np.int64], radius: float,
                  pitch: float, motors: NDArray[np.float64], velocity: NDArray[np.float64],
                  contact_angles: NDArray[np.float64]) -> None:
@@ -185,14 +188,12 @@ def _update_side(rates: NDArray[np.float64], wheels: NDArray[np.int64], radius: 
             contact_angles[wheels[wheel]] = math.atan2(up, along)
 
 
-@register_jitable
 def _length(x: float, z: float) -> float:
     """|(x, z)|; written out, not `math.hypot`, so that compiled and Python runs agree to
     the bit (numba's hypot and CPython's round differently)."""
     return math.sqrt(x * x + z * z)
 
 
-@register_jitable
 def _solve(rates: NDArray[np.float64], rim0: float, rim1: float, rim2: float,
            prior_x: float, prior_z: float) -> tuple[bool, float, float]:
     """The body velocity v with |v + ṗ_i| closest to |rim_i|, pulled towards the prior.
@@ -246,3 +247,8 @@ def _solve(rates: NDArray[np.float64], rim0: float, rim1: float, rim2: float,
              or abs(_length(vx + p1x, vz + p1z) - s1) > gate
              or abs(_length(vx + p2x, vz + p2z) - s2) > gate)
     return not slips, vx, vz
+
+
+#: The update, compiled with everything it calls (`smac_gym.rover.jit`).
+_update = Compiled(_update, calls=(centre_rates, centre_3d, _chain_pitch, rotate, _update_side,
+                                   _length, _solve))

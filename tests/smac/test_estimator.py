@@ -6,10 +6,10 @@ import pytest
 from smac_gym.evaluation import metrics
 from smac_gym.rover.assets import urdf_path
 from smac_gym.rover.geometry import SIDES, WHEEL_ORDER, RoverGeometry
+from smac_gym.rover.kinematics import PlanarKinematics
 from smac_gym.rover.terrain import Terrain
 from smac_gym.smac.controller import WheelSpeedController
 from smac_gym.smac.estimator import SMACEstimator, SMACParams
-from smac_gym.smac.kinematics import PlanarKinematics
 from smac_gym.smac.localization import MarkovLocalizer, motion_kernel, predict, update
 from smac_gym.smac.terrain_profile import TerrainProfile
 from tests.helpers import rollout

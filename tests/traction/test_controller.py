@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from smac_gym.rover.assets import urdf_path
-from smac_gym.rover.geometry import SIDES, WHEEL_ORDER, RoverGeometry
-from smac_gym.smac.kinematics import WHEEL_POSITIONS, PlanarKinematics
+from smac_gym.rover.geometry import SIDES, WHEEL_ORDER, WHEEL_POSITIONS, RoverGeometry
+from smac_gym.rover.kinematics import PlanarKinematics
 from smac_gym.traction.controller import side_wheel_speeds
 from tests.traction.test_estimator import motion, truth
 

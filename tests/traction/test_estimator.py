@@ -1,13 +1,17 @@
 """The contact-angle estimator on synthetic, exact kinematics of both rovers."""
 
 import math
+import subprocess
+import sys
+import textwrap
 
 import numpy as np
 import pytest
 
 from smac_gym.rover.assets import urdf_path
-from smac_gym.rover.geometry import SIDES, WHEEL_ORDER, RoverGeometry
-from smac_gym.smac.kinematics import WHEEL_POSITIONS, PlanarKinematics
+from smac_gym.rover.geometry import SIDES, WHEEL_ORDER, WHEEL_POSITIONS, RoverGeometry
+from smac_gym.rover.jit import HAVE_NUMBA
+from smac_gym.rover.kinematics import PlanarKinematics
 from smac_gym.traction import estimator as estimator_module
 from smac_gym.traction.estimator import ContactAngleEstimator
 
@@ -153,6 +157,30 @@ def test_the_compiled_update_is_its_python_to_the_bit(rover):
             python._nodes, python._ends, python._chains, python._wheels, python.radius, pitch,
             pitch_rate, angles, rates, motors, python._velocity, python.contact_angles)
         np.testing.assert_array_equal(python.contact_angles, expected)
+    assert estimator_module._update.is_compiled == HAVE_NUMBA  # compared: numba's, and Python
+
+
+def test_without_numba_the_update_runs_as_python():
+    """numba blocked: the estimator imports, runs its Python, and a policy drives with it."""
+    script = textwrap.dedent("""
+        import sys
+        sys.modules["numba"] = None  # as if not installed
+        import gymnasium as gym
+        import smac_gym
+        from smac_gym.policies import ContactAnglePolicy
+        from smac_gym.traction import estimator
+        env = gym.make("smac_gym/Crab-v0", terrain="step")
+        policy = ContactAnglePolicy(env)
+        obs, _ = env.reset(seed=0)
+        for t in range(20):
+            obs, *_ = env.step(policy.predict(obs, episode_start=t == 0)[0])
+        assert estimator._update._run is estimator._update.py_func
+        print("python update", policy.contact_angles.round(3))
+    """)
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                            timeout=300)
+    assert result.returncode == 0, result.stderr
+    assert "python update" in result.stdout
 
 
 def test_readings_of_the_wrong_length_are_refused():

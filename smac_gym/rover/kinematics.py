@@ -1,4 +1,4 @@
-"""Suspension kinematics for SMAC: from IMU pitch and suspension angles to wheel offsets.
+"""Suspension kinematics: from body pitch and suspension angles to wheel centres and their rates.
 
 The SMAC method (paper eqs. 3–4, generalised) needs, per side, the world-aligned
 (x, z) offsets of the front and rear wheel centres from the middle wheel centre,
@@ -13,9 +13,11 @@ axis ±y: planar chains) and the CRAB (whose rear bogie rolls about x).  A
 suspension it cannot describe adds its own class with the members of
 `SuspensionKinematics`.
 
-`rotate`, `centre_3d` and `centre_rates` are plain Python that numba can also
-compile (``register_jitable``): the contact-angle estimator runs them compiled,
-everything else here as Python.
+SMAC (`smac_gym.smac`) and the contact-angle estimator (`smac_gym.traction`) both
+read the suspension through this module.  `rotate`, `centre_3d`, `centre_rates`
+and `_chain_pitch` are plain Python that numba can also compile: the
+contact-angle estimator's update compiles them with it where numba is installed
+(`smac_gym.rover.jit`).
 """
 
 from __future__ import annotations
@@ -26,13 +28,11 @@ from dataclasses import dataclass
 from typing import NamedTuple, Protocol
 
 import numpy as np
-from numba.extending import register_jitable
 from numpy.typing import NDArray
 
-from smac_gym.rover.geometry import SIDES, RoverGeometry, wheel_link
+from smac_gym.rover.geometry import SIDES, WHEEL_POSITIONS, RoverGeometry, wheel_link
 
 Vec2 = tuple[float, float]
-WHEEL_POSITIONS = ("front", "middle", "rear")
 
 
 @dataclass(frozen=True)
@@ -72,7 +72,6 @@ class SuspensionKinematics(Protocol):
         ...
 
 
-@register_jitable
 def rotate(x: float, z: float, angle: float) -> Vec2:
     """Rotate the planar vector (x, z) about +y by ``angle`` (rad; positive tips +x down)."""
     c, s = math.cos(angle), math.sin(angle)
@@ -97,15 +96,14 @@ class RatePlan(NamedTuple):
     chains: NDArray[np.float64]
 
 
-@register_jitable
 def centre_3d(pitch: float, angles: Sequence[float], chain: Sequence[Sequence[float]]) -> Vec2:
     """World-aligned (x, z) of a wheel centre (m) at the end of a chain of joints about ±x
     and ±y: `RoverGeometry.wheel_position` in plain floats (the rotation's rows a, b, c),
     then turned by the ``pitch`` (rad).
 
     ``chain``'s rows: joint origin x, y, z (m), joint index or -1, about x (true) or y,
-    axis sign.  Plain Python for `PlanarKinematics.wheel_centre`, compiled (numba's
-    ``register_jitable``) inside the contact-angle estimator.
+    axis sign.  Plain Python for `PlanarKinematics.wheel_centre`, compiled with the
+    contact-angle estimator's update.
     """
     x = y = z = 0.0
     a0, a1, a2, b0, b1, b2, c0, c1, c2 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
@@ -129,7 +127,6 @@ def centre_3d(pitch: float, angles: Sequence[float], chain: Sequence[Sequence[fl
     return rotate(x, z, pitch)
 
 
-@register_jitable
 def centre_rates(nodes: NDArray[np.float64], ends: NDArray[np.int64], chains: NDArray[np.float64],
                  pitch: float, pitch_rate: float, angles: NDArray[np.float64],
                  angle_rates: NDArray[np.float64], out: NDArray[np.float64]) -> None:
@@ -139,8 +136,8 @@ def centre_rates(nodes: NDArray[np.float64], ends: NDArray[np.int64], chains: ND
     For a planar chain, analytically: each origin rotated by its accumulated angle a
     turns at ȧ, d/dt rotate(o, a) = ȧ·(z', −x') for the rotated (x', z'); the links
     the wheels share are computed once.  A wheel below a joint about ±x, by a central
-    difference of `centre_3d`.  Compiled inside the contact-angle estimator (its hot
-    path); plain Python for `PlanarKinematics.side_centre_rates`.
+    difference of `centre_3d`.  Compiled with the contact-angle estimator's update
+    (its hot path); plain Python for `PlanarKinematics.side_centre_rates`.
 
     Args:
         nodes, ends, chains: the side's `RatePlan`.
@@ -183,7 +180,6 @@ def centre_rates(nodes: NDArray[np.float64], ends: NDArray[np.int64], chains: ND
                                                        turn / (2 * h))
 
 
-@register_jitable
 def _chain_pitch(pitch: float, angles: NDArray[np.float64], chain: NDArray[np.float64]) -> float:
     """`PlanarKinematics.carrier_pitch` from a `centre_3d` chain: β + Σ q over its joints
     about ±y (a roll about x leaves the pitch unchanged, to first order)."""

@@ -25,10 +25,19 @@ def uniform():
 
 
 def pytest_collection_modifyitems(config, items):
-    """Leave the ``slow`` tests out unless the ``-m`` expression names them (``pytest -m slow``)."""
+    """Leave the ``slow`` tests out unless the ``-m`` expression names them (``pytest -m slow``)
+    or the command line names them by node id (``pytest tests/x.py::test_y``)."""
     if "slow" in (config.getoption("markexpr") or ""):
         return
-    slow = [item for item in items if "slow" in item.keywords]
+    named = []  # the node ids named on the command line, relative to the root directory
+    for arg in config.args:
+        path, sep, rest = arg.partition("::")
+        if sep:
+            where = (config.invocation_params.dir / path).resolve()
+            named.append(f"{where.relative_to(config.rootpath).as_posix()}::{rest}")
+    slow = [item for item in items if "slow" in item.keywords
+            and not any(item.nodeid.startswith(n) for n in named)]
     if slow:
         config.hook.pytest_deselected(items=slow)
-        items[:] = [item for item in items if "slow" not in item.keywords]
+        ids = {item.nodeid for item in slow}
+        items[:] = [item for item in items if item.nodeid not in ids]

@@ -2,7 +2,6 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
-from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 from smac_gym import MAX_EPISODE_STEPS, Terrain
 from smac_gym.rover.geometry import WHEEL_ORDER
@@ -34,7 +33,8 @@ def test_gymnasium_check_env(env_id, make_env):
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_sb3_check_env(env_id, make_env):
-    sb3_check_env(make_env(env_id), warn=True)
+    checker = pytest.importorskip("stable_baselines3.common.env_checker")  # the rl extra
+    checker.check_env(make_env(env_id), warn=True)
 
 
 def _random_rollout(env, seed, steps=60):

@@ -176,6 +176,16 @@ def table(rows: list[dict[str, Any]], configs: list[str], reference: str) -> str
     return "\n".join(lines)
 
 
+def table_from_episodes(folder: Path) -> str:
+    """`table` of a run folder's ``episodes.csv``, summarized again with its ``run.json``'s
+    configurations and reference: the folder's ``summary.md`` follows from its episodes."""
+    run = json.loads((folder / "run.json").read_text())
+    with open(folder / "episodes.csv", newline="") as f:
+        episodes = [{k: v if k in ("config", "rover", "terrain", "friction", "policy") else
+                     float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+    return table(summarize(episodes, run["reference"]), run["configs"], run["reference"])
+
+
 def plot(rows: list[dict[str, Any]], configs: list[str], out: Path) -> Path:
     """Each metric's deviation from the reference (every cell a dot, the median a line)
     against the configuration's cost per env step."""

@@ -9,6 +9,7 @@ not depend on how the work is split between processes.  The command line is
 
 from __future__ import annotations
 
+import csv
 import math
 from collections.abc import Sequence
 from pathlib import Path
@@ -129,3 +130,23 @@ def format_table(rows: list[dict[str, Any]]) -> str:
                      f"| {row['policy']} | {row['terrain']} | {row['friction']} | "
                      f"{row['success_rate']:.0%} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
+
+
+def read_episodes(path: str | Path) -> list[dict[str, Any]]:
+    """The episodes of an ``episodes.csv`` (``baselines/evaluate.py`` writes it): per row its
+    rover, policy, terrain, friction, ``seed`` (int) and metrics (floats, NaN where none)."""
+    with open(path, newline="") as f:
+        return [{k: v if k in ("rover", "policy", "terrain", "friction") else
+                 int(v) if k == "seed" else float(v) for k, v in row.items()}
+                for row in csv.DictReader(f)]
+
+
+def table_from_episodes(path: str | Path) -> str:
+    """`format_table` of the episodes of an ``episodes.csv``, summarized again: the run
+    folder's ``summary.md`` follows from its episodes."""
+    cells: dict[tuple[str, str, str, str], list[dict[str, Any]]] = {}
+    for episode in read_episodes(path):
+        key = (episode["rover"], episode["policy"], episode["terrain"], episode["friction"])
+        cells.setdefault(key, []).append({k: v for k, v in episode.items() if k not in key})
+    return format_table([summarize(policy, terrain, friction, rover, episodes)
+                         for (rover, policy, terrain, friction), episodes in cells.items()])

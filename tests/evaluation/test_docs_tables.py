@@ -1,8 +1,13 @@
 """The committed results tables are their run folders' summary.md, and can go stale only loudly."""
 
+import importlib.util
+import json
 import re
 
+import pytest
+
 from smac_gym.evaluation import docs
+from smac_gym.evaluation.summary import table_from_episodes
 from tests.helpers import ROOT
 
 #: A results table's header, as `smac_gym.evaluation.format_table` writes it.
@@ -34,3 +39,34 @@ def test_a_changed_table_is_found_and_rewritten(tmp_path):
     assert "| smac |" in page.read_text() and "| old |" not in page.read_text()
     assert page.read_text().endswith("<!-- end table -->\nAfter.\n")
     assert docs.stale(tmp_path) == []
+
+
+def _rebuilt(folder):
+    """The table a run folder's episodes.csv gives, by the script that wrote it."""
+    script = json.loads((folder / "run.json").read_text())["command"][1]
+    if script.endswith("convergence.py"):
+        spec = importlib.util.spec_from_file_location("convergence", ROOT / "baselines" /
+                                                      "convergence.py")
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        return module.table_from_episodes(folder)
+    assert script.endswith("evaluate.py"), f"{folder}: no rebuild for {script}"
+    return table_from_episodes(folder / "episodes.csv")
+
+
+FOLDERS = sorted(path.parent for path in (ROOT / "docs").rglob("episodes.csv"))
+
+
+@pytest.mark.parametrize("folder", FOLDERS, ids=[str(f.relative_to(ROOT)) for f in FOLDERS])
+def test_every_committed_summary_follows_from_its_episodes(folder):
+    assert (folder / "summary.md").read_text().rstrip("\n") == _rebuilt(folder), \
+        f"{folder.relative_to(ROOT)}/summary.md is not what its episodes.csv gives"
+
+
+def test_a_hand_edited_summary_is_caught(tmp_path):
+    folder = ROOT / "docs" / "evaluation"
+    rows = (folder / "episodes.csv").read_text().splitlines()
+    edited = rows[:1] + [rows[1].replace(",1.0,0.", ",1.0,9.", 1)] + rows[2:]
+    (tmp_path / "episodes.csv").write_text("\n".join(edited) + "\n")
+    assert table_from_episodes(tmp_path / "episodes.csv") != \
+        (folder / "summary.md").read_text().rstrip("\n")

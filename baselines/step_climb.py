@@ -7,7 +7,7 @@ Per seed (the evaluation's seeds, high friction), prints the slip per metre of
 the episode, the control step at which each front wheel centre first rose
 3 mm above its start height, the difference (right minus left; 0 = together)
 and the body's yaw (degrees) the step before the first front wheel rose.
-``docs/training.md`` ("Why imitation first") and the changelog's record read this table.
+``docs/training.md`` ("Why imitation first") and docs/records.md read this table.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Speed benchmark: ``python -m smac_gym.bench [--json] [--collision]``.
+"""Speed benchmark: ``python -m smac_gym.bench [--out DIR] [--json] [--collision]``.
 
 Measures, in one run on one machine (timings are meant to be compared as
 ratios, machines are noisy):
@@ -37,7 +37,11 @@ representation: a heightfield at several resolutions against convex pieces.
 Figures past their target are marked ``MISSED``; ``--check`` makes the
 command exit with status 1 when any is.  With ``--json`` the last line
 printed is one JSON object (``missed`` lists the figures past their target).
-Measurements and how to read them: ``docs/performance.md``.
+
+Every run writes a run folder, ``--out`` (default ``runs/bench``): ``bench.json``
+(the figures), ``summary.md`` (the table), ``run.json`` (the command, wall time,
+versions and the machine: CPU model, cores, memory).  ``docs/performance.md``
+embeds the committed one, ``--out docs/performance/bench``.
 """
 
 from __future__ import annotations
@@ -47,13 +51,16 @@ import json
 import os
 import platform
 import statistics
+import sys
 import time
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
 import smac_gym  # noqa: F401  (registers the environments)
+from smac_gym.evaluation.docs import run_record
 from smac_gym.policies import ContactAnglePolicy, SMACPolicy, UniformSpeedPolicy
 from smac_gym.rover.assets import urdf_path
 from smac_gym.rover.geometry import RoverGeometry
@@ -211,8 +218,7 @@ def run(blocks: int = 2000, resets: int = 200) -> dict[str, Any]:
         "sand_env_steps_per_s": round(1.0 / sand_step, 1),
         "sand_over_rigid_env_step": round(sand_step / rigid_step, 3),
         "sand_real_time_factor": round(rover.dt / sand_step, 2),
-        "machine": f"{platform.machine()}, {os.cpu_count()} cores, "
-                   f"python {platform.python_version()}",
+        "machine": machine(),
     }
     env.close()
     return result
@@ -282,6 +288,54 @@ def missed(result: dict[str, Any]) -> list[str]:
             and not (result[key] <= bound if comparison == "<=" else result[key] >= bound)]
 
 
+def machine() -> str:
+    """The machine in words: CPU model, cores, memory (from ``/proc`` where there is one)."""
+    model, memory = platform.processor() or platform.machine(), ""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemTotal"):
+                memory = f", {int(line.split()[1]) / 2**20:.0f} GiB"
+                break
+    except OSError:
+        pass
+    return f"{model}, {os.cpu_count()} cores{memory}, python {platform.python_version()}"
+
+
+def table(result: dict[str, Any]) -> str:
+    """The figures as a Markdown table: value, target, and whether it is met."""
+    lines = ["| figure | value | target | |", "|---|---|---|---|"]
+    for key, value in result.items():
+        if key in ("collision", "missed", "machine"):
+            continue
+        comparison, bound = TARGETS.get(key, ("", ""))
+        target = f"{comparison.replace('<=', '≤').replace('>=', '≥')} {bound}" if comparison else ""
+        verdict = "missed" if key in result["missed"] else "met" if comparison else ""
+        lines.append(f"| `{key}` | {value} | {target} | {verdict} |")
+    if result.get("collision"):
+        lines += ["", "| representation | grid (m) | physics steps/s | step face run (m) "
+                      "| climbed |", "|---|---|---|---|---|"]
+        lines += [f"| {r['representation']} | {r['resolution_m']} | {r['physics_steps_per_s']} "
+                  f"| {r['step_face_run_m']} | {r['climbed']} |" for r in result["collision"]]
+    return "\n".join(lines)
+
+
+def write_run(out: Path, result: dict[str, Any], command: list[str], started: float) -> None:
+    """The run folder: ``bench.json``, ``summary.md`` and ``run.json``, each written whole
+    (a temporary file renamed into place)."""
+    out.mkdir(parents=True, exist_ok=True)
+    record = run_record(command, started)
+    record["machine"] = result["machine"]
+    for name, text in (("bench.json", json.dumps(result, indent=2)),
+                       ("summary.md", table(result)), ("run.json", json.dumps(record, indent=2))):
+        partial = out / f".{name}.partial"
+        partial.write_text(text + "\n")
+        partial.replace(out / name)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark and print it; returns the exit status (1: ``--check`` and a miss)."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0],
@@ -293,11 +347,16 @@ def main(argv: list[str] | None = None) -> int:
                         help="also compare heightfield resolutions with convex pieces")
     parser.add_argument("--check", action="store_true",
                         help="exit with status 1 if a figure misses its target")
+    parser.add_argument("--out", type=Path, default=Path("runs/bench"),
+                        help="run folder written (docs: --out docs/performance/bench)")
     args = parser.parse_args(argv)
+    started = time.perf_counter()
     result = run(blocks=args.blocks)
     if args.collision:
         result["collision"] = compare_collision()
     result["missed"] = missed(result)
+    command = ["python", "-m", "smac_gym.bench", *(sys.argv[1:] if argv is None else argv)]
+    write_run(args.out, result, command, started)
     status = 1 if args.check and result["missed"] else 0
     if args.json:
         print(json.dumps(result))

@@ -6,9 +6,14 @@ from smac_gym import bench
 
 
 @pytest.mark.integration
-def test_bench_prints_one_json_object_last(capsys):
-    status = bench.main(["--json", "--blocks", "50", "--check"])
+def test_bench_prints_one_json_object_last_and_writes_its_run_folder(capsys, tmp_path):
+    status = bench.main(["--json", "--blocks", "50", "--check", "--out", str(tmp_path)])
     figures = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert json.loads((tmp_path / "bench.json").read_text()) == figures
+    run = json.loads((tmp_path / "run.json").read_text())
+    assert run["command"][:3] == ["python", "-m", "smac_gym.bench"] and "cores" in run["machine"]
+    summary = (tmp_path / "summary.md").read_text()
+    assert "`real_time_factor`" in summary and str(figures["real_time_factor"]) in summary
     assert status == (1 if figures["missed"] else 0)
     for key in ("physics_steps_per_s", "env_steps_per_s", "substeps", "real_time_factor",
                 "reset_ms", "reset_new_terrain_ms", "smac_update_us", "smac_share_of_env_step",

@@ -55,6 +55,7 @@ from smac_gym.evaluation.summary import (
     ROVERS,
     episode_cost,
     format_table,
+    ground_spec,
     run_seeds,
     summarize,
 )
@@ -85,20 +86,28 @@ def _interrupt(signum: int, frame: Any) -> None:
     raise Interrupted(signum)
 
 
+class HelpWithDefaults(argparse.ArgumentDefaultsHelpFormatter):
+    """Shows each option's default, but not an absent one (None): its help says what happens."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        return action.help if action.default is None else super()._get_help_string(action)
+
+
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0],
-                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+                                     formatter_class=HelpWithDefaults)
     parser.add_argument("--rovers", nargs="+", default=["rocker_bogie"],
                         help=f"rovers, from: {', '.join(ROVERS)}")
     parser.add_argument("--policies", nargs="+", default=list(POLICIES),
                         help=f"policies, from: {', '.join([*POLICIES, *LEARNED])}")
-    parser.add_argument("--model", type=Path, help="model folder of the learned policy (default: "
-                        "agents/trained/<algo>_<rover>)")
+    parser.add_argument("--model", type=Path, help="model folder of the learned policy (without "
+                        "it: agents/trained/<algo>_<rover>)")
     parser.add_argument("--terrains", nargs="+",
                         help=f"courses, from: {', '.join(PRESETS)} (with --frictions: every "
                              "pair; neither: the paper's suite)")
     parser.add_argument("--frictions", nargs="+",
-                        help=f"grounds, from: {', '.join(GROUND_PRESETS)}")
+                        help=f"grounds, from: {', '.join(GROUND_PRESETS)}, or a friction "
+                             "coefficient μ (0.5)")
     parser.add_argument("--episodes", type=int, default=4,
                         help="seeds per policy and course (the committed tables: 12)")
     parser.add_argument("--seed", type=int, default=0, help="first seed")
@@ -115,11 +124,16 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     args = parser.parse_args(argv)
     checks = (("rover", args.rovers, ROVERS), ("policy", args.policies, [*POLICIES, *LEARNED]),
               ("terrain", args.terrains or [], PRESETS),
-              ("friction", args.frictions or [], GROUND_PRESETS))
+              )
     for kind, names, valid in checks:
         for name in names:
             if name not in valid:
                 parser.error(f"unknown {kind} {name!r}; valid: {', '.join(valid)}")
+    for name in args.frictions or []:
+        try:
+            ground_spec(name)
+        except (ValueError, TypeError) as error:
+            parser.error(f"--frictions: {error}")
     if args.episodes < 1 or args.workers < 1 or args.batch < 1:
         parser.error("--episodes, --workers and --batch must be at least 1")
     if args.address is not None and args.backend != "ray":

@@ -26,7 +26,7 @@ COURSES = ("step", "hill", "smooth_step")
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--out", type=Path, default=Path("docs/smac_profile.png"),
+    parser.add_argument("--out", type=Path, default=Path("runs/smac_profile.png"),
                         help="output PNG")
     parser.add_argument("--seed", type=int, default=0, help="episode seed")
     args = parser.parse_args(argv)

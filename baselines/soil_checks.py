@@ -172,7 +172,7 @@ def main(argv: list[str] | None = None) -> int:
     soils = [name for name, ground in GROUND_PRESETS.items() if ground.soil is not None]
     parser.add_argument("--ground", default="sand", choices=soils)
     parser.add_argument("--seeds", type=int, default=5)
-    parser.add_argument("--out", type=Path, default=Path("docs/soil/checks"))
+    parser.add_argument("--out", type=Path, default=Path("runs/soil_checks"))
     args = parser.parse_args(argv)
     if args.seeds < 1:
         parser.error("--seeds must be at least 1")

@@ -91,7 +91,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--compare", action="store_true",
                         help="beside Ding et al. 2011's measurements (their wheel, soil and "
                              "load only); writes the plot")
-    parser.add_argument("--out", type=Path, default=Path("docs/soil/single_wheel"),
+    parser.add_argument("--out", type=Path, default=Path("runs/single_wheel"),
                         help="folder for the outputs of --compare")
     args = parser.parse_args(argv)
     if args.radius <= 0 or args.width <= 0:

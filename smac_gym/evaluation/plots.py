@@ -17,9 +17,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from smac_gym.evaluation.episode import Trace  # noqa: E402
-from smac_gym.rover.geometry import WHEEL_ORDER  # noqa: E402
+from smac_gym.rover.geometry import WHEEL_ORDER, WHEEL_POSITIONS  # noqa: E402
 
-WHEELS = ("front", "middle", "rear")
 COLOURS = {"front": "tab:blue", "middle": "tab:orange", "rear": "tab:green",
            "uniform": "tab:gray", "smac": "tab:orange", "oracle": "tab:blue",
            "contact_angle": "tab:red", "contact_angle_oracle": "tab:purple", "ppo": "tab:green",
@@ -40,7 +39,7 @@ def wheel_paths(traces: Sequence[Trace], path: Path) -> Path:
         true = np.array(trace.true_centres)
         estimate = np.array(trace.estimated_centres)
         ax.plot(true[:, 1, 0], true[:, 1, 1], color="k", lw=2, label="true path")
-        for k, wheel in enumerate(WHEELS):
+        for k, wheel in enumerate(WHEEL_POSITIONS):
             ax.plot(estimate[::3, k, 0], estimate[::3, k, 1], ".", ms=3, color=COLOURS[wheel],
                     label=f"{wheel} (SMAC)")
         ax.set_title(f"{trace.terrain}, {trace.friction}")
@@ -57,7 +56,7 @@ def wheel_xz_time(trace: Trace, path: Path) -> Path:
     true = np.array(trace.true_centres)
     estimate = np.array(trace.estimated_centres)
     t = trace.dt * np.arange(len(true))
-    for k, wheel in enumerate(WHEELS):
+    for k, wheel in enumerate(WHEEL_POSITIONS):
         for ax, j in ((ax_x, 0), (ax_z, 1)):
             ax.plot(t, true[:, k, j], color=COLOURS[wheel], lw=1.5, label=f"{wheel} true")
             ax.plot(t, estimate[:, k, j], color=COLOURS[wheel], lw=1, ls="--",
@@ -77,7 +76,7 @@ def wheel_speeds(traces: Sequence[Trace], path: Path) -> Path:
     for ax, trace in zip(axes[:, 0], traces, strict=True):
         commands, ideal = np.array(trace.commands), np.array(trace.ideal)
         t = trace.dt * np.arange(len(commands))
-        for k, wheel in enumerate(WHEELS):
+        for k, wheel in enumerate(WHEEL_POSITIONS):
             ax.plot(t, commands[:, k], color=COLOURS[wheel], lw=1.2, label=f"{wheel} commanded")
             ax.plot(t, ideal[:, k], color=COLOURS[wheel], lw=0.8, ls=":", label=f"{wheel} ideal")
         ax.set_ylabel(f"{trace.policy}\nω (rad/s)")
@@ -207,7 +206,7 @@ def contact_angles(series: dict[str, Any], path: Path, title: str = "") -> Path:
     times = np.asarray(series["time"])
     estimate, truth = np.degrees(series["estimate"]), np.degrees(series["truth"])
     fig, axes = plt.subplots(3, 1, figsize=(8, 6), sharex=True)
-    for ax, wheel in zip(axes, WHEELS, strict=True):
+    for ax, wheel in zip(axes, WHEEL_POSITIONS, strict=True):
         k = WHEEL_ORDER.index(f"{wheel}_left")
         ax.plot(times, truth[:, k], color="k", lw=1.2, label="truth")
         ax.plot(times, estimate[:, k], color=COLOURS[wheel], lw=1.2, label="estimate")

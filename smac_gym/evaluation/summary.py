@@ -21,7 +21,7 @@ import numpy as np
 from smac_gym.evaluation import metrics
 from smac_gym.evaluation.episode import Trace, run_episode
 from smac_gym.policies.registry import make_policy
-from smac_gym.rover.ground import GROUND_PRESETS
+from smac_gym.rover.ground import GROUND_PRESETS, Ground
 
 #: Rover names of the evaluation and their environment ids.
 ROVERS = {"rocker_bogie": "smac_gym/RockerBogie-v0", "crab": "smac_gym/Crab-v0"}
@@ -41,10 +41,27 @@ SOIL_COST = 3.0
 ESTIMATE_METRICS = ("contact_angle_rmse_deg",)
 
 
+def ground_spec(friction: str) -> str | float:
+    """A ground named on a command line as ``gym.make`` takes it: a `GROUND_PRESETS` name as
+    it is, a number (``"0.5"``) as the friction coefficient μ.
+
+    Raises:
+        ValueError: neither (listing the valid names).
+    """
+    if friction in GROUND_PRESETS:
+        return friction
+    try:
+        mu = float(friction)
+    except ValueError:
+        raise ValueError(f"unknown friction {friction!r}; valid: {', '.join(GROUND_PRESETS)} "
+                         "or a friction coefficient μ") from None
+    return Ground.make(mu).friction
+
+
 def episode_cost(friction: str) -> float:
-    """An episode's expected cost on the ground ``friction`` (a `GROUND_PRESETS` name), in
-    rigid-ground episodes."""
-    return SOIL_COST if GROUND_PRESETS[friction].soil is not None else 1.0
+    """An episode's expected cost on the ground ``friction`` (a `GROUND_PRESETS` name or a μ),
+    in rigid-ground episodes."""
+    return SOIL_COST if Ground.make(ground_spec(friction)).soil is not None else 1.0
 
 
 def _mean(values: list[float]) -> float | None:
@@ -68,7 +85,7 @@ def run_seeds(
     course, seed), so the seeds of a course may be split between calls (processes,
     machines) and `summarize`'d together.
     """
-    env = gym.make(ROVERS[rover], terrain=terrain, friction=friction)
+    env = gym.make(ROVERS[rover], terrain=terrain, friction=ground_spec(friction))
     policy = make_policy(policy_name, env, model)
     recorded = Trace(policy_name, terrain, friction, env.unwrapped.dt) if trace else None
     results = [{"seed": seed, **run_episode(env, policy, seed, recorded if k == 0 else None)}
@@ -109,7 +126,8 @@ def evaluate(
 
 def format_table(rows: list[dict[str, Any]]) -> str:
     """The rows as a Markdown table, mean ± 95 % CI ("—" where a metric does not apply;
-    the contact-angle RMSE's column only where some row has it)."""
+    "(n = 1)" in place of the CI for a row of one episode, which has none; the contact-angle
+    RMSE's column only where some row has it)."""
     columns = [("slip_per_meter", "slip per m", 3), ("energy_per_meter", "energy per m (J)", 1),
                ("time_to_goal", "time to goal (s)", 1), ("mean_reward", "return", 1),
                ("terrain_rmse_cm", "terrain RMSE (cm)", 2),
@@ -125,7 +143,12 @@ def format_table(rows: list[dict[str, Any]]) -> str:
         cells = []
         for key, _, digits in columns:
             mean, ci = row[key], row[f"{key}_ci95"]
-            cells.append("—" if mean is None else f"{mean:.{digits}f} ± {ci:.{digits}f}")
+            if mean is None:
+                cells.append("—")
+            elif row["episodes"] < 2:
+                cells.append(f"{mean:.{digits}f} (n = 1)")
+            else:
+                cells.append(f"{mean:.{digits}f} ± {ci:.{digits}f}")
         lines.append((f"| {row['rover']} " if rovers else "") +
                      f"| {row['policy']} | {row['terrain']} | {row['friction']} | "
                      f"{row['success_rate']:.0%} | " + " | ".join(cells) + " |")

@@ -131,3 +131,13 @@ def rover_env(env: gym.Env) -> RoverEnv:
         raise TypeError(f"a wheel-speed policy needs a smac_gym rover env (gym.make("
                         f"'smac_gym/RockerBogie-v0'), ...), got {type(rover).__name__}")
     return cast("RoverEnv", rover)
+
+
+class HoldsEnv:
+    """Mixin of a policy that holds its env: it cannot be pickled or copied, as the env holds a
+    PyBullet world; a new one is made for a new env."""
+
+    def __reduce_ex__(self, protocol: Any) -> Any:
+        raise TypeError(f"a {type(self).__name__} holds its env (a PyBullet world) and cannot be "
+                        "pickled or copied; make a new one for each env, e.g. "
+                        "smac_gym.policies.make_policy(name, env)")

@@ -14,6 +14,7 @@ from numpy.typing import NDArray
 
 from smac_gym.policies.base import (
     Estimates,
+    HoldsEnv,
     check_raw_observation,
     rover_env,
     single_observation,
@@ -61,7 +62,7 @@ class UniformSpeedPolicy:
         return self.action.copy(), state
 
 
-class _SpeedControllerPolicy:
+class _SpeedControllerPolicy(HoldsEnv):
     """Shared part of SMAC and the oracle: the per-side controller turned into an action."""
 
     def __init__(self, env: gym.Env, speed: float | None, deadband: float = 0.0) -> None:

@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 
 from smac_gym.policies.base import (
     Estimates,
+    HoldsEnv,
     check_raw_observation,
     rover_env,
     single_observation,
@@ -36,7 +37,7 @@ from smac_gym.traction.estimator import ContactAngleEstimator
 SMOOTHING = 0.5
 
 
-class _ContactAngleControl:
+class _ContactAngleControl(HoldsEnv):
     """Shared part of the estimated and the true contact-angle policies: the controller.
 
     Args:

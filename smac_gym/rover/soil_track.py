@@ -5,9 +5,9 @@ the course grid (`smac_gym.rover.terrain`) and the plastic depth of the rut
 wheels have pressed into it.  At every physics step `SoilTracks.contact` turns
 the wheels' poses and velocities into the soil's forces on them (the model of
 `smac_gym.rover.soil`, through its `SoilTable`), and records each wheel's rut.
-It runs one wheel at a time on Python floats (for six wheels that is several
-times faster than numpy's small-array calls) and knows nothing of PyBullet: the
-simulator (`smac_gym.rover.sim`) reads the wheels and applies the forces.
+It runs one wheel at a time on Python floats (for six wheels, cheaper than
+numpy's small-array calls: ``docs/performance.md``) and knows nothing of PyBullet:
+`smac_gym.rover.soil_coupling` reads the wheels and applies the forces.
 
 Geometry, per wheel, in the vertical plane of its heading:
 

@@ -66,8 +66,8 @@ class SMACParams:
     p_slip: float = 0.01
     """Probability that a tick slips (the plateau's weight).  Its mean is half the
     commanded distance, so where nothing corrects the belief (flat ground) the
-    estimate lags by p_slip / 2 of the distance driven (measured, localization
-    RMSE on the hill, seeds 0–4: 4.0 cm at 0.1, 0.87 cm at 0.02, 0.52 cm at 0.01)."""
+    estimate lags by p_slip / 2 of the distance driven (``docs/smac.md`` gives the
+    calibration)."""
     slip_edge: float = 0.002
     """Sigmoid edge width of the slip plateau."""
     front_term: bool = False

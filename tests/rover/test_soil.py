@@ -173,3 +173,28 @@ def test_bekkers_compaction_resistance_by_hand(monkeypatch):
     # half a cell of the 48-point rule short, 1.6 %
     assert forces.normal_force == pytest.approx(15.68, rel=0.02)
     assert forces.resistive_torque == 0.0
+
+
+@pytest.mark.parametrize("soil", list(SOIL_PRESETS))
+def test_the_tables_scalar_assembly_is_the_array_versions(soil, monkeypatch):
+    """`SoilTable.forces` re-derives in floats what `wheel_soil_forces` does in arrays (the
+    entry angle, the assembly from the arc integrals, the peak stress): fed the exact
+    integrals instead of the table's, it gives the array version's forces to rounding."""
+    from smac_gym.rover import soil as soil_module
+
+    params = SOIL_PRESETS[soil]
+    table = soil_table(params, R, B)
+    rng = np.random.default_rng(1)
+    for _ in range(100):
+        z, s, share = rng.uniform(0.002, 0.2), rng.uniform(-1, 1), rng.choice([0.0, 0.5, 0.95])
+        lat, m, roll = rng.uniform(-0.5, 0.5), rng.uniform(0, 1), rng.uniform(0, 1)
+        clipped = min(z, soil_module.MAX_SINKAGE * R)  # as both versions clip them
+        rut = min(share * z, clipped)
+        exact_integrals = soil_module._arc_integrals(params, R, B, np.array([clipped]),
+                                                     np.array([s]), np.array([rut]))[:, 0]
+        monkeypatch.setattr(table, "integrals", lambda *_, exact=exact_integrals: list(exact))
+        exact = wheel_soil_forces(params, R, B, z, s, share * z, lat, m, roll)
+        scalar = table.forces(z, s, share * z, lat, m, roll)
+        expected = (exact.normal_force, exact.drawbar_pull, exact.resistive_torque,
+                    exact.lateral_force, exact.peak_stress, exact.contact_angle)
+        np.testing.assert_allclose(scalar, [float(e) for e in expected], rtol=1e-9, atol=1e-9)

@@ -131,6 +131,9 @@ class RoverEnv(gym.Env):
     ``off_course``, ``reward_terms``.  ``reset`` returns ``start_pose``
     (position, orientation), ``base_position``, ``wheel_centres``, ``sinkage``
     (the static sinkage of the settled start, m), ``terrain`` and ``ground``.
+    `ground_truth` returns what only the simulator knows at the latest
+    observation (true wheel centres, contact angles, the terrain under each
+    wheel), for oracles and the evaluation.
 
     ## Arguments
     ``terrain`` (preset name of `PRESETS` or a `Terrain`, default "step"; or a

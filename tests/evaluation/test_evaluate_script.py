@@ -60,7 +60,9 @@ def test_tiny_run_writes_every_output(tmp_path):
 
 @pytest.mark.parametrize("args, message", [(["--policies", "dqn"], "unknown policy"),
                                            (["--terrains", "moon"], "unknown terrain"),
-                                           (["--frictions", "ice"], "unknown friction")])
+                                           (["--frictions", "ice"], "unknown friction"),
+                                           (["--frictions", "11"], "(0, 10)"),
+                                           (["--frictions", "nan"], "finite")])
 def test_bad_names_are_refused(args, message):
     result = run(*args)
     assert result.returncode == 2 and message in result.stderr
@@ -163,3 +165,16 @@ def test_a_failed_task_in_the_pool_names_its_job(tmp_path):
              (("uniform", "flat", "high", "rocker_bogie"), (0,))]
     with pytest.raises(evaluate.TaskFailed, match="no_such_course.*seeds 0-1.*unknown terrain"):
         evaluate.run_tasks(tasks, args, evaluate.tqdm(disable=True))
+
+
+def test_a_friction_coefficient_runs_and_one_episode_has_no_interval(tmp_path):
+    result = run("--policies", "uniform", "--terrains", "flat", "--frictions", "0.5",
+                 "--episodes", "1", "--out", str(tmp_path))
+    assert result.returncode == 0, result.stderr
+    assert "| uniform | flat | 0.5 | 100% |" in result.stdout and "(n = 1)" in result.stdout
+    assert "± 0.0" not in result.stdout
+
+
+def test_the_help_shows_no_empty_defaults():
+    result = run("--help")
+    assert result.returncode == 0 and "(default: None)" not in result.stdout

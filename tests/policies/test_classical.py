@@ -131,3 +131,16 @@ def test_smac_refuses_observations_it_cannot_read(make_env):
     with pytest.raises(ValueError, match="shape \\(30,\\)"):
         policy.predict(obs[:-1], episode_start=True)
     SMACInfo(env)  # wrappers that leave the observation as it is are fine
+
+
+def test_a_policy_holding_its_env_refuses_pickling_in_its_own_name(make_env):
+    import copy
+    import pickle
+
+    env = make_env()
+    for policy in (SMACPolicy(env), OracleSpeedPolicy(env)):
+        name = type(policy).__name__
+        with pytest.raises(TypeError, match=f"a {name} holds its env"):
+            pickle.dumps(policy)
+        with pytest.raises(TypeError, match=f"a {name} holds its env"):
+            copy.deepcopy(policy)

@@ -4,6 +4,7 @@ import math
 import subprocess
 import sys
 import textwrap
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -191,3 +192,25 @@ def test_readings_of_the_wrong_length_are_refused():
         estimator.update(0.0, 0.0, np.zeros(joints - 1), np.zeros(joints), np.ones(6))
     with pytest.raises(ValueError, match="6 motor speeds"):
         estimator.update(0.0, 0.0, np.zeros(joints), np.zeros(joints), np.ones(4))
+
+
+@pytest.mark.skipif(not HAVE_NUMBA, reason="the fast extra (numba) is not installed")
+def test_compiling_writes_nothing_into_the_package(tmp_path):
+    """No disk cache: a read-only install cannot fail on one, nor an edit run stale code."""
+    package = Path(estimator_module.__file__).resolve().parents[1]
+    before = {p for p in package.rglob("*") if p.suffix in (".nbi", ".nbc")}
+    script = textwrap.dedent("""
+        import numpy as np
+        from smac_gym.rover.assets import urdf_path
+        from smac_gym.rover.geometry import RoverGeometry
+        from smac_gym.traction import estimator
+        e = estimator.ContactAngleEstimator(RoverGeometry.from_urdf(urdf_path("crab")))
+        n = len(e.geometry.suspension_joints)
+        e.update(0.01, 0.0, np.zeros(n), np.zeros(n), np.ones(6))
+        assert estimator._update.is_compiled
+    """)
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                            timeout=300, env={"PATH": "/usr/bin:/bin", "HOME": str(tmp_path)})
+    assert result.returncode == 0, result.stderr
+    after = {p for p in package.rglob("*") if p.suffix in (".nbi", ".nbc")}
+    assert after == before

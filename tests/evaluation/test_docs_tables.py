@@ -70,3 +70,17 @@ def test_a_hand_edited_summary_is_caught(tmp_path):
     (tmp_path / "episodes.csv").write_text("\n".join(edited) + "\n")
     assert table_from_episodes(tmp_path / "episodes.csv") != \
         (folder / "summary.md").read_text().rstrip("\n")
+
+
+#: A run's duration quoted beside its run folder: "514 s, `docs/evaluation/run.json`".
+QUOTED_TIME = re.compile(r"(\d+) s[^`(]{0,40}`(docs/[\w/]+/run\.json)`")
+
+
+def test_run_times_are_quoted_from_their_run_folders():
+    quotes = [(path, match) for path in docs.documents()
+              for match in QUOTED_TIME.finditer(path.read_text())]
+    assert any(path.name == "README.md" for path, _ in quotes), "the README quotes no run time"
+    for path, match in quotes:
+        recorded = json.loads((ROOT / match[2]).read_text())["wall_time_s"]
+        assert int(match[1]) == round(recorded), (
+            f"{path.name} says {match[1]} s, {match[2]} records {recorded} s")

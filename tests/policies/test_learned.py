@@ -82,6 +82,7 @@ def test_zero_residual_on_smac_drives_like_smac():
     np.testing.assert_allclose(commands(wrapped), expected, atol=1e-6)
 
 
+@pytest.mark.integration  # a full traverse (or a subprocess)
 def test_shipped_model_runs_a_full_episode():
     env = gym.make(ENV_ID, terrain="step", friction="high")
     policy = LearnedPolicy.load(env, SHIPPED)

@@ -9,6 +9,7 @@ from smac_gym.policies import UniformSpeedPolicy
 from smac_gym.policies.traction import ContactAngleOraclePolicy, ContactAnglePolicy
 
 
+@pytest.mark.integration  # a full traverse (or a subprocess)
 @pytest.mark.parametrize("noise", [0.0, 1.0])
 @pytest.mark.parametrize("terrain", ["hill", "smooth_step"])
 def test_on_smooth_obstacles_it_removes_most_of_uniform_speeds_slip(make_env, terrain, noise):
@@ -26,6 +27,7 @@ def test_it_refuses_a_batch_of_observations(make_env):
         ContactAnglePolicy(env).predict(observation[None, :])
 
 
+@pytest.mark.integration  # a full traverse (or a subprocess)
 def test_the_oracle_on_the_hill_removes_most_of_uniform_speeds_slip(make_env):
     env = make_env(terrain="hill", friction="high")
     uniform = run_episode(env, UniformSpeedPolicy(env), 0)
@@ -35,6 +37,7 @@ def test_the_oracle_on_the_hill_removes_most_of_uniform_speeds_slip(make_env):
     assert math.isnan(oracle["contact_angle_rmse_deg"])  # it estimates nothing
 
 
+@pytest.mark.integration  # a full traverse (or a subprocess)
 def test_the_episode_reports_the_estimates_error_in_degrees(make_env):
     env = make_env(terrain="hill", friction="high", sensor_noise=0.0)
     result = run_episode(env, ContactAnglePolicy(env), 0)

@@ -77,6 +77,7 @@ def test_ppo_refuses_a_vector_env_that_does_not_collect():
         model.learn(8)
 
 
+@pytest.mark.integration  # a full traverse (or a subprocess)
 def test_ppo_rollout_buffer_replays_in_the_env():
     """What RolloutPPO puts in PPO's buffer is what the rover env does with those actions."""
     config = load_hyperparams(ROOT / "agents" / "hyperparams" / "ppo.yml", ENV_ID)

@@ -118,6 +118,7 @@ def test_reset_restores_the_soil_so_a_seed_replays_exactly(make_env):
         np.testing.assert_array_equal(a["sinkage"], b["sinkage"])
 
 
+@pytest.mark.integration  # a full traverse (or a subprocess)
 def test_a_wheel_on_a_rigid_board_is_carried_by_the_board_not_the_soil(make_env):
     env = make_env(terrain=board(), friction="sand")
     _, infos = drive(env, 0, 400)
@@ -128,6 +129,7 @@ def test_a_wheel_on_a_rigid_board_is_carried_by_the_board_not_the_soil(make_env)
     assert all(info["sinkage"][k] == 0.0 for info, k in on_board)
 
 
+@pytest.mark.integration  # a full traverse (or a subprocess)
 def test_slip_rises_with_the_slope(make_env):
     env = make_env(terrain="flat", friction="sand")
 

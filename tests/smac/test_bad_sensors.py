@@ -45,6 +45,7 @@ def localization_rmse(env, corrupt, seeds=(0, 1, 2)):
     return float(np.sqrt(np.mean(np.square(errors))))
 
 
+@pytest.mark.integration  # a full traverse (or a subprocess)
 def test_dropped_readings_cost_little_localization(make_env):
     env = make_env(terrain="hill", friction="high")
     clean = localization_rmse(env, lambda tick, obs: obs)

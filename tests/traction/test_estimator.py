@@ -161,6 +161,7 @@ def test_the_compiled_update_is_its_python_to_the_bit(rover):
     assert estimator_module._update.is_compiled == HAVE_NUMBA  # compared: numba's, and Python
 
 
+@pytest.mark.integration  # a full traverse (or a subprocess)
 def test_without_numba_the_update_runs_as_python():
     """numba blocked: the estimator imports, runs its Python, and a policy drives with it."""
     script = textwrap.dedent("""
@@ -194,6 +195,7 @@ def test_readings_of_the_wrong_length_are_refused():
         estimator.update(0.0, 0.0, np.zeros(joints), np.zeros(joints), np.ones(4))
 
 
+@pytest.mark.integration  # a full traverse (or a subprocess)
 @pytest.mark.skipif(not HAVE_NUMBA, reason="the fast extra (numba) is not installed")
 def test_compiling_writes_nothing_into_the_package(tmp_path):
     """No disk cache: a read-only install cannot fail on one, nor an edit run stale code."""

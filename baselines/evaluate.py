@@ -35,6 +35,7 @@ import json
 import multiprocessing
 import os
 import platform
+import shutil
 import signal
 import sys
 import tempfile
@@ -192,11 +193,38 @@ def courses(args: argparse.Namespace) -> list[tuple[str, str]]:
 
 def write_outputs(out: Path, rows: list[dict[str, Any]], traces: dict[tuple, Trace],
                   run: dict[str, Any]) -> list[Path]:
-    """Write the summary files, the run record and the figures, in place of an earlier run's
-    (`OUTPUTS`); returns the figure paths."""
-    out.mkdir(parents=True, exist_ok=True)
-    for name in OUTPUTS:
-        (out / name).unlink(missing_ok=True)
+    """Write the summary files, the run record and the figures in place of an earlier run's
+    (`OUTPUTS`), complete or not at all; returns the figure paths.
+
+    Everything is written into a new folder beside ``out``; then ``out`` is renamed aside
+    and the new folder renamed into its place (two renames), and files of ``out`` that are
+    not outputs move into the new one.  Until then the earlier run's outputs stand; an
+    interruption before the swap leaves them as they were, one between the renames puts
+    them back.
+    """
+    out.parent.mkdir(parents=True, exist_ok=True)
+    partial = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial.", dir=out.parent))
+    earlier = out.with_name(f".{out.name}.earlier.{os.getpid()}")
+    try:
+        figures = _write(partial, rows, traces, run)
+        if out.exists():
+            out.rename(earlier)
+        partial.rename(out)
+    finally:
+        if partial.exists():
+            shutil.rmtree(partial)
+        if earlier.exists() and not out.exists():
+            earlier.rename(out)  # interrupted between the renames: the earlier run stands
+    if earlier.exists():
+        for path in earlier.iterdir():
+            if path.name not in OUTPUTS:
+                path.rename(out / path.name)
+        shutil.rmtree(earlier)
+    return [out / path.name for path in figures]
+
+
+def _write(out: Path, rows: list[dict[str, Any]], traces: dict[tuple, Trace],
+           run: dict[str, Any]) -> list[Path]:
     keys = ["rover", "policy", "terrain", "friction", "episodes"] + [
         k for m in METRICS for k in (m, f"{m}_ci95")]
     (out / "summary.json").write_text(json.dumps([{k: r[k] for k in keys} for r in rows],
@@ -215,7 +243,7 @@ def write_outputs(out: Path, rows: list[dict[str, Any]], traces: dict[tuple, Tra
                 writer.writerow({**{k: r[k] for k in episode_keys[:4]},
                                  **{k: episode[k] for k in episode_keys[4:]}})
     (out / "run.json").write_text(json.dumps(run, indent=2))
-    figures = [plots.slip_energy_bars(rows, out / "slip_energy.png")]
+    figures = [plots.slip_energy_bars(rows, out / "slip_energy.png")]  # every figure in OUTPUTS
     smac = [t for (p, *_), t in traces.items() if p == "smac"]
     if smac:
         figures.append(plots.wheel_paths(smac[:3], out / "fig5_wheel_paths.png"))
@@ -365,26 +393,21 @@ def run_tasks_ray(tasks: list[Task], args: argparse.Namespace, progress: Progres
     return results
 
 
-def main(argv: list[str] | None = None) -> None:
-    args = parse_args(argv)
-    jobs = [(p, t, f, r) for r in args.rovers for t, f in courses(args) for p in args.policies]
-    tasks = make_tasks(jobs, args)
-    started = time.perf_counter()
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, _interrupt)
-    try:
-        with Progress(tasks) as progress:
-            backend = run_tasks_ray if args.backend == "ray" else run_tasks
-            results = backend(tasks, args, progress)
-    except Interrupted as interrupted:
-        print(f"\nevaluate.py: stopped by {interrupted}; no results written", file=sys.stderr)
-        raise SystemExit(128 + interrupted.signum) from None
-    except TaskFailed as failed:
-        print(f"\nevaluate.py: a task failed ({failed}); no results written", file=sys.stderr)
-        raise SystemExit(1) from None
-    finally:
-        signal.signal(signal.SIGINT, signal.default_int_handler)
-        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+def versions(names: tuple[str, ...]) -> dict[str, str]:
+    """The installed versions of ``names``; an optional one that is absent (numba) is left out."""
+    found = {}
+    for name in names:
+        try:
+            found[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            pass
+    return found
+
+
+def finish(args: argparse.Namespace, argv: list[str] | None, jobs: list[Job],
+           tasks: list[Task], results: dict[Task, Any], started: float
+           ) -> tuple[list[dict[str, Any]], dict[str, Any], list[Path]]:
+    """The summary rows and run record of the finished tasks, written to ``args.out``."""
     by_job: dict[Job, list[Task]] = {job: [] for job in jobs}
     for task in tasks:  # in seed order within each job
         by_job[task[0]].append(task)
@@ -400,16 +423,41 @@ def main(argv: list[str] | None = None) -> None:
         "workers": args.workers,
         "backend": args.backend,
         "batch": args.batch,
-        "versions": {name: metadata.version(name) for name in
-                     ("smac_gym", "gymnasium", "pybullet", "numpy", "numba", "matplotlib")
-                     + (("stable_baselines3", "torch") if set(args.policies) & set(LEARNED)
-                        else ())},
+        "versions": versions(("smac_gym", "gymnasium", "pybullet", "numpy", "numba", "matplotlib")
+                             + (("stable_baselines3", "torch")
+                                if set(args.policies) & set(LEARNED) else ())),
         "models": {f"{p}_{r}": str(model_folder(args, p, r)) for p in args.policies
                    if p in LEARNED for r in args.rovers},
         "python": platform.python_version(),
         "machine": f"{platform.machine()}, {os.cpu_count()} cores",
     }
     figures = write_outputs(args.out, rows, traces, run)
+    return rows, run, figures
+
+
+def main(argv: list[str] | None = None) -> None:
+    args = parse_args(argv)
+    jobs = [(p, t, f, r) for r in args.rovers for t, f in courses(args) for p in args.policies]
+    tasks = make_tasks(jobs, args)
+    started = time.perf_counter()
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, _interrupt)
+    try:
+        with Progress(tasks) as progress:
+            backend = run_tasks_ray if args.backend == "ray" else run_tasks
+            results = backend(tasks, args, progress)
+        for signum in (signal.SIGINT, signal.SIGTERM):  # Ray's handlers gone: ours again
+            signal.signal(signum, _interrupt)
+        rows, run, figures = finish(args, argv, jobs, tasks, results, started)
+    except Interrupted as interrupted:
+        print(f"\nevaluate.py: stopped by {interrupted}; no results written", file=sys.stderr)
+        raise SystemExit(128 + interrupted.signum) from None
+    except TaskFailed as failed:
+        print(f"\nevaluate.py: a task failed ({failed}); no results written", file=sys.stderr)
+        raise SystemExit(1) from None
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
     print("\n" + format_table(rows))
     print(f"\nwrote {args.out}/summary.json, summary.csv, summary.md, episodes.csv, run.json and "
           f"{len(figures)} figures ({run['wall_time_s']} s)")

@@ -178,3 +178,51 @@ def test_a_friction_coefficient_runs_and_one_episode_has_no_interval(tmp_path):
 def test_the_help_shows_no_empty_defaults():
     result = run("--help")
     assert result.returncode == 0 and "(default: None)" not in result.stdout
+
+
+def _evaluate_module():
+    spec = importlib.util.spec_from_file_location("evaluate_outputs", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_an_interruption_while_writing_leaves_the_earlier_run_whole(tmp_path, monkeypatch):
+    out = tmp_path / "eval"
+    args = ["--policies", "uniform", "--terrains", "flat", "--episodes", "1", "--workers", "1",
+            "--out", str(out)]
+    evaluate = _evaluate_module()
+    evaluate.main(args)
+    (out / "notes.txt").write_text("mine")
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+
+    def interrupted(*_):  # SIGTERM arriving while the figures are drawn
+        raise evaluate.Interrupted(signal.SIGTERM)
+
+    monkeypatch.setattr(evaluate.plots, "wheel_speeds", interrupted)
+    with pytest.raises(SystemExit) as stopped:
+        evaluate.main([*args, "--seed", "5"])
+    assert stopped.value.code == 128 + signal.SIGTERM
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert [p.name for p in tmp_path.iterdir()] == ["eval"]  # no partial folder left
+    monkeypatch.undo()
+    evaluate.main([*args, "--seed", "5"])  # a finished run replaces it, the user's file stays
+    assert (out / "notes.txt").read_text() == "mine"
+    assert json.loads((out / "run.json").read_text())["seeds"] == [5, 5]
+
+
+def test_the_run_record_leaves_out_an_optional_package_that_is_absent(tmp_path, monkeypatch):
+    """Without the fast extra (no numba) the main command records the rest and finishes."""
+    evaluate = _evaluate_module()
+    real = evaluate.metadata.version
+
+    def version(name):
+        if name == "numba":
+            raise evaluate.metadata.PackageNotFoundError(name)
+        return real(name)
+
+    monkeypatch.setattr(evaluate.metadata, "version", version)
+    evaluate.main(["--policies", "uniform", "--terrains", "flat", "--episodes", "1",
+                   "--workers", "1", "--out", str(tmp_path)])
+    versions = json.loads((tmp_path / "run.json").read_text())["versions"]
+    assert "numba" not in versions and "pybullet" in versions

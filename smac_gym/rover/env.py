@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import os
+import sys
 from collections.abc import Sequence
 from typing import Any
 
@@ -37,6 +39,11 @@ MAX_CONTROL_HZ = 1000.0
 MAX_SIM_HZ = 10_000.0
 #: Upper limit of the constraint solver's iterations per physics step.
 MAX_SOLVER_ITERATIONS = 10_000
+
+
+def has_display() -> bool:
+    """Whether PyBullet's GUI can open here: on Linux an X display must be set (``DISPLAY``)."""
+    return not sys.platform.startswith("linux") or bool(os.environ.get("DISPLAY"))
 
 
 def suspension_observation_name(joint: str) -> str:
@@ -145,7 +152,9 @@ class RoverEnv(gym.Env):
     multiple of control_hz), ``solver_iterations`` (PyBullet's constraint-solver
     iterations per physics step, 20; the convergence study in
     ``docs/environment.md`` chose both defaults), ``sensor_noise`` (1.0), the reward weights of
-    `RewardWeights`, ``render_mode`` (None, "rgb_array", "human").  Reset
+    `RewardWeights`, ``render_mode`` (None, "rgb_array", "human"; "human" needs a
+    display: without one it is refused and left out of the instance's
+    ``metadata["render_modes"]``).  Reset
     options: ``{"terrain": ..., "friction": ...}`` change the course or ground
     for this and later episodes without reloading the rover.
 
@@ -175,6 +184,12 @@ class RoverEnv(gym.Env):
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None")
+        modes = list(self.metadata["render_modes"])
+        if not has_display():  # PyBullet's GUI would end the process, with no traceback
+            modes.remove("human")
+            if render_mode == "human":
+                raise ValueError("render_mode='human' opens PyBullet's GUI, which needs a display "
+                                 "(DISPLAY is not set); on a headless machine use 'rgb_array'")
         control_hz = real("control_hz", control_hz, 0.0, MAX_CONTROL_HZ)
         sim_hz = real("sim_hz", sim_hz, 0.0, MAX_SIM_HZ)
         solver_iterations = count("solver_iterations", solver_iterations, MAX_SOLVER_ITERATIONS)
@@ -183,7 +198,7 @@ class RoverEnv(gym.Env):
             raise ValueError(f"sim_hz ({sim_hz}) must be a positive multiple of control_hz "
                              f"({control_hz})")
         self.render_mode = render_mode
-        self.metadata = {**self.metadata, "render_fps": control_hz}
+        self.metadata = {**self.metadata, "render_modes": modes, "render_fps": control_hz}
         self.geometry = RoverGeometry.from_urdf(urdf_path(rover))
         self.max_wheel_speed = self.geometry.max_wheel_speed
         self.target_speed = real("target_speed (m/s)", target_speed, 0.0,

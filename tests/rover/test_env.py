@@ -14,12 +14,10 @@ def test_registered():
     assert gym.spec("smac_gym/RockerBogie-v0").max_episode_steps == MAX_EPISODE_STEPS
 
 
-@pytest.mark.parametrize("env_id", ENV_IDS)
-def test_gymnasium_check_env(env_id, make_env):
-    env = make_env(env_id).unwrapped
-    # a wheel in the air reads contact_angle NaN, and gymnasium's determinism check compares
-    # infos with NaN != NaN: it sees the angles through a sentinel (the rollouts'
-    # determinism is test_same_seed_same_rollout's)
+def _nan_free(env):
+    """``env`` whose step reads a wheel in the air's NaN contact angle as a sentinel:
+    gymnasium's determinism check compares infos with NaN != NaN (the rollouts'
+    determinism is test_same_seed_same_rollout's)."""
     step = env.step
 
     def sentinel_step(action):
@@ -28,7 +26,23 @@ def test_gymnasium_check_env(env_id, make_env):
             **info, "contact_angle": np.nan_to_num(info["contact_angle"], nan=-99.0)}
 
     env.step = sentinel_step
-    check_env(env, skip_render_check=True)
+    return env
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_gymnasium_check_env(env_id, make_env):
+    check_env(_nan_free(make_env(env_id).unwrapped), skip_render_check=True)
+
+
+def test_without_a_display_check_env_passes_with_its_defaults(make_env, monkeypatch):
+    """Headless, "human" (PyBullet's GUI) would end the process: it is refused and left out of
+    the render modes, so gymnasium's checker, which makes an env in each, passes."""
+    monkeypatch.delenv("DISPLAY", raising=False)
+    with pytest.raises(ValueError, match="needs a display"):
+        gym.make("smac_gym/RockerBogie-v0", render_mode="human")
+    env = make_env(terrain="flat", sensor_noise=0.0)
+    assert env.unwrapped.metadata["render_modes"] == ["rgb_array"]
+    check_env(_nan_free(env.unwrapped))
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)

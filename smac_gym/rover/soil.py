@@ -46,8 +46,9 @@ names the sources); ``docs/soil.md`` has the validation.
 
 from __future__ import annotations
 
-import functools
 import math
+import sys
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -329,6 +330,9 @@ class SoilTable:
         self._strides = ((TABLE_S + 1) * (TABLE_RUT + 1), TABLE_RUT + 1)
         self._k = soil.bekker_modulus(self.width)
         self._sideways = -0.5 * r / soil.shear_modulus
+        #: the memory the table holds, bytes (its nodes: a list of tuples of six floats)
+        self.nbytes = sys.getsizeof(self._nodes) + len(self._nodes) * (
+            sys.getsizeof(self._nodes[0]) + 6 * sys.getsizeof(1.0))
 
     def integrals(self, z: float, s: float, d: float) -> list[float]:
         """The six arc integrals at sinkage ``z`` (m), slip ``s`` and rut depth ``d`` (m).
@@ -382,10 +386,23 @@ class SoilTable:
                 -math.copysign(m * strength * sideways, lat) if lat else 0.0, peak, theta_e)
 
 
-@functools.lru_cache(maxsize=16)
+#: The most memory the tables `soil_table` keeps may take, bytes (about four tables; the least
+#: recently used goes first, and the newest is always kept).
+TABLE_CACHE_BYTES = 64 * 2**20
+_tables: OrderedDict[tuple[Soil, float, float], SoilTable] = OrderedDict()
+
+
 def soil_table(soil: Soil, radius: float, width: float) -> SoilTable:
-    """The `SoilTable` of a soil and wheel, built once (a pure function of its arguments)."""
-    return SoilTable(soil, radius, width)
+    """The `SoilTable` of a soil and wheel, built once while it stays among the recently used
+    (a pure function of its arguments; `TABLE_CACHE_BYTES` bounds what is kept)."""
+    key = (soil, radius, width)
+    table = _tables.get(key)
+    if table is None:
+        table = _tables[key] = SoilTable(soil, radius, width)
+        while len(_tables) > 1 and sum(t.nbytes for t in _tables.values()) > TABLE_CACHE_BYTES:
+            _tables.popitem(last=False)
+    _tables.move_to_end(key)
+    return table
 
 
 def equilibrium(

@@ -198,3 +198,17 @@ def test_the_tables_scalar_assembly_is_the_array_versions(soil, monkeypatch):
         expected = (exact.normal_force, exact.drawbar_pull, exact.resistive_torque,
                     exact.lateral_force, exact.peak_stress, exact.contact_angle)
         np.testing.assert_allclose(scalar, [float(e) for e in expected], rtol=1e-9, atol=1e-9)
+
+
+def test_the_table_cache_is_bounded_by_bytes():
+    """Distinct soils each build a table; the cache keeps the recently used within its budget."""
+    from smac_gym.rover import soil as soil_module
+
+    first = soil_table(SAND, R, B)
+    assert soil_table(SAND, R, B) is first  # built once
+    assert 5e6 < first.nbytes < soil_module.TABLE_CACHE_BYTES
+    for k in range(8):
+        soil_table(Soil(f"s{k}", n=1.0, k_c=1e3 * (k + 1), k_phi=1e6, cohesion=500.0,
+                        friction_angle=30.0, shear_modulus=0.02), R, B)
+    kept = soil_module._tables.values()
+    assert sum(t.nbytes for t in kept) <= soil_module.TABLE_CACHE_BYTES and len(kept) >= 2

@@ -34,8 +34,9 @@ WHEEL_FRICTION = 1.0
 #: speed error shrinks by half each physics step even on a wheel in the air).
 MAX_SERVO_STEP = 1.5
 #: On a soil ground, the rigid heightfield lies this far below the soil surface
-#: (bedrock, m): the soil model carries the wheels, PyBullet's contact only the
-#: rigid obstacles and a wheel that digs this deep.
+#: (bedrock, m), or at the bottom of `HEIGHT_RANGE` where the soil dips deeper: the
+#: soil model carries the wheels, PyBullet's contact only the rigid obstacles and a
+#: wheel that digs this deep.
 SOIL_DEPTH = 0.2
 
 
@@ -43,9 +44,10 @@ def heightfield_data(terrain: Terrain, on_soil: bool) -> list[float]:
     """The heightfield's samples for ``terrain``, m (on soil: the rigid bed under it)."""
     y = (np.arange(TRACK_COLUMNS) - 0.5 * (TRACK_COLUMNS - 1)) * TRACK_COLUMN_SPACING
     left, right = terrain.z_left, terrain.z_right
-    if on_soil:  # the rigid bed under the soil, and obstacles on it
-        left = np.where(terrain.rigid_left, left, left - SOIL_DEPTH)
-        right = np.where(terrain.rigid_right, right, right - SOIL_DEPTH)
+    if on_soil:  # the rigid bed under the soil (never below the range), and obstacles on it
+        floor = HEIGHT_RANGE[0]  # below it, PyBullet would re-centre the whole heightfield
+        left = np.where(terrain.rigid_left, left, np.maximum(left - SOIL_DEPTH, floor))
+        right = np.where(terrain.rigid_right, right, np.maximum(right - SOIL_DEPTH, floor))
     heights = np.where(y[None, :] > 0, left[:, None], right[:, None])
     heights[0, 0], heights[0, -1] = HEIGHT_RANGE  # pin the vertical origin
     # PyBullet reads row-major by column: sample (i = x index, j = y index) at i + j·rows.

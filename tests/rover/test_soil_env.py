@@ -9,6 +9,7 @@ from smac_gym import GROUND_PRESETS, SOIL_PRESETS, Ground, Soil, Terrain
 from smac_gym.rover.rig import run_rig
 from smac_gym.rover.soil import equilibrium
 from smac_gym.rover.state import SOIL_READINGS
+from smac_gym.rover.terrain import course_grid
 from tests.helpers import ENV_ID
 
 SOIL_INFO = SOIL_READINGS
@@ -162,3 +163,19 @@ def test_every_soil_preset_is_a_ground():
         assert np.isfinite(infos[-1]["sinkage"]).all()
     finally:
         env.close()
+
+
+def test_a_deep_dip_in_the_soil_leaves_the_rigid_surfaces_where_they_are(make_env):
+    """The soil's bed lies 0.2 m under its surface; where that would fall below the
+    heightfield's range PyBullet re-centred the whole heightfield, raising every board."""
+    x = course_grid()
+    board = (x >= 1.0) & (x < 3.0)
+    z = np.where(board, 0.05, 0.0)
+    z[(x > 5.0) & (x < 5.5)] = -0.45
+    course = Terrain.from_profile(x, z, rigid=board, goal_x=7.0)
+    env = make_env(terrain=course, friction="sand")
+    env.reset(seed=0)
+    client = env.unwrapped.sim.client
+    for px, expected in ((2.0, 0.05), (4.0, -0.2)):  # the board's top, the bed under sand
+        hit = client.rayTest([px, 0.3, 1.0], [px, 0.3, -1.0])[0]
+        assert hit[3][2] == pytest.approx(expected, abs=2e-3), px

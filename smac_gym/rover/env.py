@@ -267,11 +267,11 @@ class RoverEnv(gym.Env):
             raise ValueError(f"unknown reset options {unknown}; valid: {', '.join(RESET_OPTIONS)}")
         spec = self._check_terrain(options["terrain"]) if "terrain" in options else None
         ground = Ground.make(options["friction"]) if "friction" in options else None
+        if ground is not None:  # first: a ground the rover cannot rest on raises here
+            self.sim.set_ground(ground)
         super().reset(seed=seed)
         if spec is not None:
             self._terrain_spec = spec
-        if ground is not None:
-            self.sim.set_ground(ground)
         self._load_course()
         start_soil = self.sim.reset(x_offset=self.np_random.uniform(-START_X_SPREAD,
                                                                     START_X_SPREAD))

@@ -37,6 +37,10 @@ SIM_HZ = 480.0
 SOLVER_ITERATIONS = 20
 #: How long the rover settles on its wheels when the world is built, s.
 SETTLE_TIME = 1.0
+#: A settled rover is within this of its start in x and y (m) and moves slower than these
+#: (m/s, rad/s); a world where it is not is refused, not started.
+SETTLED_OFFSET = 0.02
+SETTLED_SPEED = (0.01, 0.02)
 
 
 def _pitch(q: tuple[float, float, float, float]) -> float:
@@ -110,9 +114,27 @@ class RoverSim:
         self.command_wheel_speeds(np.zeros(len(WHEEL_ORDER)))
         # settle, then keep the start state and its soil readings (the static sinkage)
         self._start_soil = self.run(int(round(SETTLE_TIME / self.sim_dt))).soil
+        self._check_settled(ground)
         if self.soil is not None:
             self.soil.reset()
         self._start_state = self.client.saveState()
+
+    def _check_settled(self, ground: Ground) -> None:
+        """Refuse a start that did not settle (a ground the model cannot carry the rover on).
+
+        Raises:
+            ValueError: naming the ground and how far and fast the rover still moves.
+        """
+        (x, y, _), _ = self._base_pose(self.rover_id)
+        linear, angular = self._base_velocity(self.rover_id)
+        speed, turn = math.hypot(*linear), math.hypot(*angular)
+        if (max(abs(x), abs(y)) > SETTLED_OFFSET or speed > SETTLED_SPEED[0]
+                or turn > SETTLED_SPEED[1] or not all(map(math.isfinite, (x, y, speed, turn)))):
+            raise ValueError(
+                f"the rover does not come to rest on the ground {ground.name!r} (after "
+                f"{SETTLE_TIME:g} s it is {math.hypot(x, y):.3g} m from its start, moving at "
+                f"{speed:.3g} m/s and {turn:.3g} rad/s): the contact or soil model does not "
+                "hold with these parameters")
 
     def _course(self, terrain: Terrain) -> None:
         """What depends on the course: its contact truth and, on soil, its soil tracks."""
@@ -137,11 +159,21 @@ class RoverSim:
         heightfield is the rigid bed under it), so a new ground needs a new
         world.  A world rebuilt on ``ground`` is the world a new env on it
         builds.  Nothing happens when the ground does not change.
+
+        Raises:
+            ValueError: the rover does not come to rest on ``ground``; the world on the
+                ground before is rebuilt.
         """
         if ground == self.ground:
             return
+        before = self.ground
         self.client.resetSimulation()
-        self._build(self.terrain, ground)
+        try:
+            self._build(self.terrain, ground)
+        except ValueError:  # a ground the rover cannot rest on: the world it had, again
+            self.client.resetSimulation()
+            self._build(self.terrain, before)
+            raise
 
     # ---------------------------------------------------------------- running
     def reset(self, x_offset: float = 0.0) -> SoilReadings:

@@ -179,3 +179,20 @@ def test_a_deep_dip_in_the_soil_leaves_the_rigid_surfaces_where_they_are(make_en
     for px, expected in ((2.0, 0.05), (4.0, -0.2)):  # the board's top, the bed under sand
         hit = client.rayTest([px, 0.3, 1.0], [px, 0.3, -1.0])[0]
         assert hit[3][2] == pytest.approx(expected, abs=2e-3), px
+
+
+def test_a_soil_the_rover_cannot_rest_on_is_refused_not_started(make_env):
+    """A stiff clay (cohesion 100 kPa) threw the settling rover 0.27 m: the episode
+    then ended at its first step.  Such a world is an error, and a reset onto it keeps the
+    world the env had."""
+    clay = Soil("stiff", n=1.1, k_c=0.99e3, k_phi=1528.43e3, cohesion=1e5,
+                friction_angle=28.0, shear_modulus=0.01)
+    with pytest.raises(ValueError, match="does not come to rest"):
+        gym.make(ENV_ID, friction=clay)
+    env = make_env(friction="sand")
+    first, _ = env.reset(seed=0)
+    with pytest.raises(ValueError, match="does not come to rest"):
+        env.reset(seed=0, options={"friction": clay})
+    again, info = env.reset(seed=0)
+    assert info["ground"] == "sand"
+    np.testing.assert_array_equal(first, again)

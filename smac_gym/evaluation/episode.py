@@ -81,7 +81,10 @@ def run_episode(
     fronts = [info["wheel_centres"][WHEEL_ORDER.index(f"front_{s}"), 0] for s in SIDES]
     middles = [WHEEL_ORDER.index(f"middle_{s}") for s in SIDES]
     oracle = OracleSpeedPolicy(env) if trace is not None else None
-    infos, location_errors, angle_errors, total = [], [], [], 0.0
+    infos: list[dict[str, Any]] = []
+    location_errors: list[float] = []
+    angle_errors: list[NDArray[np.float64]] = []
+    total = 0.0
     source = policy if isinstance(policy, Estimating) else None
     estimates: Estimates | None = None
     while True:
@@ -97,7 +100,7 @@ def run_episode(
             _record(trace, estimates, oracle, observation, info, len(infos), np.asarray(action))
         observation, reward, terminated, truncated, info = env.step(action)
         infos.append(info)
-        total += reward
+        total += float(reward)
         if terminated or truncated:
             break
     nan = float("nan")

@@ -74,7 +74,7 @@ def profile_rmse(
     return float(np.sqrt(np.mean(pooled**2))) if len(pooled) else float("nan")
 
 
-def rmse(errors: Sequence[float]) -> float:
+def rmse(errors: ArrayLike) -> float:
     """Root mean square of a sequence of errors."""
     values = np.asarray(errors, dtype=np.float64)
     return float(np.sqrt(np.mean(values**2))) if len(values) else float("nan")

@@ -37,6 +37,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
+from tqdm import tqdm
 
 import smac_gym  # noqa: F401  (registers the environments)
 from smac_gym.policies import SMACPolicy
@@ -149,16 +150,26 @@ def _chunk(task: tuple[int, float]) -> Counter:
     return counts
 
 
-def run(minutes: float, workers: int, seed: int = 0) -> dict[str, int]:
-    """Soak for ``minutes`` over ``workers`` processes; the summed counts."""
-    deadline = time.time() + 60.0 * minutes
+def run(minutes: float, workers: int, seed: int = 0, progress: bool = False) -> dict[str, int]:
+    """Soak for ``minutes`` over ``workers`` processes; the summed counts.
+
+    With ``progress``, a bar of the elapsed time on stderr.
+    """
+    started = time.time()
+    deadline = started + 60.0 * minutes
     # each worker's chunks start at its own seeds: 10**6 episodes apart
     tasks = [(seed + k * 10**6, deadline) for k in range(workers)]
-    if workers == 1:
+    if workers == 1:  # in this process (no bar: it would not advance)
         counts = _chunk(tasks[0])
-    else:
-        with multiprocessing.Pool(workers) as pool:
-            counts = sum(pool.imap_unordered(_chunk, tasks), Counter())
+        return {key: int(counts.get(key, 0)) for key in ("episodes", "steps", *FAILURES)}
+    with multiprocessing.Pool(workers) as pool, tqdm(
+            total=round(60.0 * minutes), unit="s", desc="soak", disable=not progress,
+            bar_format="{l_bar}{bar}| {n:.0f}/{total} s") as bar:
+        pending = pool.map_async(_chunk, tasks)
+        while not pending.ready():
+            pending.wait(1.0)
+            bar.update(min(time.time() - started, bar.total) - bar.n)
+        counts = sum(pending.get(), Counter())
     return {key: int(counts.get(key, 0)) for key in ("episodes", "steps", *FAILURES)}
 
 
@@ -175,7 +186,7 @@ def main(argv: list[str] | None = None) -> int:
     if not args.minutes > 0 or args.workers < 1:
         parser.error("--minutes must be positive and --workers at least 1")
     started = time.perf_counter()
-    counts = run(args.minutes, args.workers, args.seed)
+    counts = run(args.minutes, args.workers, args.seed, progress=True)
     counts_wall = round(time.perf_counter() - started, 1)
     for key, value in counts.items():
         print(f"{key:<14}{value:>10}")

@@ -28,7 +28,9 @@ def test_smac_raising_is_counted_and_the_soak_goes_on(monkeypatch):
 @pytest.mark.integration
 def test_a_30_second_soak_counts_no_failure(capsys):
     status = soak.main(["--minutes", "0.5"])
-    out = capsys.readouterr().out
+    captured = capsys.readouterr()
+    out = captured.out
+    assert "soak:" in captured.err and "30/30 s" in captured.err  # the progress bar
     counts = {line.split()[0]: int(line.split()[1]) for line in out.splitlines()
               if line.split() and line.split()[0] in ("episodes", "steps", *soak.FAILURES)}
     assert status == 0, out

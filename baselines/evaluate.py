@@ -76,11 +76,12 @@ MODEL_FILES = ("config.yml", "model.zip", "vecnormalize.pkl")
 
 
 class Interrupted(Exception):
-    """SIGINT or SIGTERM arrived."""
+    """SIGINT or SIGTERM arrived (``written``: after the outputs were in place)."""
 
     def __init__(self, signum: int) -> None:
         super().__init__(signal.Signals(signum).name)
         self.signum = signum
+        self.written = False
 
 
 def _interrupt(signum: int, frame: Any) -> None:
@@ -194,33 +195,46 @@ def courses(args: argparse.Namespace) -> list[tuple[str, str]]:
 def write_outputs(out: Path, rows: list[dict[str, Any]], traces: dict[tuple, Trace],
                   run: dict[str, Any]) -> list[Path]:
     """Write the summary files, the run record and the figures in place of an earlier run's
-    (`OUTPUTS`), complete or not at all; returns the figure paths.
+    (`OUTPUTS`), all of them or none; returns the figure paths.
 
-    Everything is written into a new folder beside ``out``; then ``out`` is renamed aside
-    and the new folder renamed into its place (two renames), and files of ``out`` that are
-    not outputs move into the new one.  Until then the earlier run's outputs stand; an
-    interruption before the swap leaves them as they were, one between the renames puts
-    them back.
+    Everything is written into a hidden folder inside ``out`` first, then moved into place
+    (renames, with SIGINT and SIGTERM held back meanwhile): an interruption while writing
+    leaves the earlier run's outputs as they were, and none can fall between the renames.
+    Other files in ``out`` are left alone.
     """
-    out.parent.mkdir(parents=True, exist_ok=True)
-    partial = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial.", dir=out.parent))
-    earlier = out.with_name(f".{out.name}.earlier.{os.getpid()}")
+    out.mkdir(parents=True, exist_ok=True)
+    partial = Path(tempfile.mkdtemp(prefix=".partial.", dir=out))
     try:
         figures = _write(partial, rows, traces, run)
-        if out.exists():
-            out.rename(earlier)
-        partial.rename(out)
+        held = _hold_signals()
+        try:
+            for name in OUTPUTS:  # the earlier run's outputs this run does not make
+                if not (partial / name).exists():
+                    (out / name).unlink(missing_ok=True)
+            for path in partial.iterdir():
+                path.replace(out / path.name)
+        finally:
+            try:
+                _release_signals(held)
+            except Interrupted as stopped:  # it came during the renames: the outputs are in
+                stopped.written = True
+                raise
     finally:
-        if partial.exists():
-            shutil.rmtree(partial)
-        if earlier.exists() and not out.exists():
-            earlier.rename(out)  # interrupted between the renames: the earlier run stands
-    if earlier.exists():
-        for path in earlier.iterdir():
-            if path.name not in OUTPUTS:
-                path.rename(out / path.name)
-        shutil.rmtree(earlier)
+        shutil.rmtree(partial, ignore_errors=True)
     return [out / path.name for path in figures]
+
+
+def _hold_signals() -> Any:
+    """Hold SIGINT and SIGTERM back (where the platform can); the mask to restore."""
+    if hasattr(signal, "pthread_sigmask"):
+        return signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+    return None
+
+
+def _release_signals(held: Any) -> None:
+    """Restore the mask `_hold_signals` returned; a signal held back arrives now."""
+    if held is not None:
+        signal.pthread_sigmask(signal.SIG_SETMASK, held)
 
 
 def _write(out: Path, rows: list[dict[str, Any]], traces: dict[tuple, Trace],
@@ -450,7 +464,8 @@ def main(argv: list[str] | None = None) -> None:
             signal.signal(signum, _interrupt)
         rows, run, figures = finish(args, argv, jobs, tasks, results, started)
     except Interrupted as interrupted:
-        print(f"\nevaluate.py: stopped by {interrupted}; no results written", file=sys.stderr)
+        done = f"the results are in {args.out}" if interrupted.written else "no results written"
+        print(f"\nevaluate.py: stopped by {interrupted}; {done}", file=sys.stderr)
         raise SystemExit(128 + interrupted.signum) from None
     except TaskFailed as failed:
         print(f"\nevaluate.py: a task failed ({failed}); no results written", file=sys.stderr)

@@ -226,3 +226,13 @@ def test_the_run_record_leaves_out_an_optional_package_that_is_absent(tmp_path, 
                    "--workers", "1", "--out", str(tmp_path)])
     versions = json.loads((tmp_path / "run.json").read_text())["versions"]
     assert "numba" not in versions and "pybullet" in versions
+
+
+def test_the_current_folder_can_be_the_output_folder(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "notes.txt").write_text("mine")
+    _evaluate_module().main(["--policies", "uniform", "--terrains", "flat", "--episodes", "1",
+                             "--workers", "1", "--out", "."])
+    names = {p.name for p in tmp_path.iterdir()}
+    assert {"summary.md", "run.json", "notes.txt"} <= names
+    assert not any(name.startswith(".partial") for name in names)

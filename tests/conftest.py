@@ -33,10 +33,16 @@ def pytest_collection_modifyitems(config, items):
     for arg in config.args:
         path, sep, rest = arg.partition("::")
         if sep:
-            where = (config.invocation_params.dir / path).resolve()
-            named.append(f"{where.relative_to(config.rootpath).as_posix()}::{rest}")
-    slow = [item for item in items if "slow" in item.keywords
-            and not any(item.nodeid.startswith(n) for n in named)]
+            where = (config.invocation_params.dir / path).absolute()
+            try:
+                named.append(f"{where.relative_to(config.rootpath).as_posix()}::{rest}")
+            except ValueError:  # outside the root: pytest reports it
+                pass
+
+    def is_named(nodeid: str) -> bool:  # the id itself, one of its parameters, or below it
+        return any(nodeid == n or nodeid.startswith((n + "[", n + "::")) for n in named)
+
+    slow = [item for item in items if "slow" in item.keywords and not is_named(item.nodeid)]
     if slow:
         config.hook.pytest_deselected(items=slow)
         ids = {item.nodeid for item in slow}

@@ -93,14 +93,17 @@ def test_importing_a_part_loads_none_of_the_heavy_dependencies(part):
 
 
 #: Imports that break the rules in ways a check of direct, absolute imports misses:
-#: (file, line appended, what must catch it).
+#: (file, line appended, the contract that must break: its name in pyproject.toml).
 EVASIONS = [
-    ("traction/controller.py", "from .. import policies", "Layers"),
-    ("rover/terrain.py", "from smac_gym import policies", "Layers"),
+    ("traction/controller.py", "from .. import policies",
+     "Layers: rover at the bottom, then SMAC and traction, policies, wrappers, evaluation"),
+    ("rover/terrain.py", "from smac_gym import policies",
+     "Layers: rover at the bottom, then SMAC and traction, policies, wrappers, evaluation"),
     ("rover/terrain.py", "import importlib; importlib.import_module('smac_gym.policies')",
      "call"),
-    ("traction/estimator.py", "import numba", "numba"),
-    ("smac/terrain_profile.py", "import smac_gym.rover.world", "no PyBullet"),
+    ("traction/estimator.py", "import numba", "numba: smac_gym.rover.jit only"),
+    ("smac/terrain_profile.py", "import smac_gym.rover.world",
+     "SMAC and traction control: no PyBullet, not even indirectly"),
 ]
 
 
@@ -118,8 +121,8 @@ def test_each_known_evasion_is_caught(tmp_path, path, line, caught_by):
         return
     code, output = lint(tmp_path)
     assert code != 0, output
-    broken = [row for row in output.splitlines() if "BROKEN" in row]
-    assert any(caught_by in row for row in broken) or caught_by in output, output
+    text = " ".join(output.split())  # import-linter wraps long contract names
+    assert f"{caught_by} BROKEN" in text, output
 
 
 @pytest.mark.integration

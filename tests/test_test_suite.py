@@ -21,7 +21,7 @@ def test_a_slow_test_named_by_node_id_is_collected():
     code, output = collect(SLOW)
     assert code == 0 and "2 tests collected" in output, output
     code, output = collect(SLOW.split("::")[0])
-    assert "deselected" in output, output  # by file, the slow tests stay out
+    assert "deselected" in output and SLOW not in output, output  # by file, they stay out
 
 
 def test_the_rovers_tests_collect_without_the_rl_extra(tmp_path):

@@ -258,7 +258,8 @@ class RoverEnv(gym.Env):
         """Start an episode; ``options`` may change the course and ground (`RESET_OPTIONS`).
 
         Every option is checked before anything changes: a bad one raises and
-        leaves the env as it was.
+        leaves the env as it was.  A ground the rover cannot come to rest on
+        raises too, after the world is rebuilt on the ground before: reset again.
         """
         self._check_open()
         options = options or {}
@@ -268,6 +269,7 @@ class RoverEnv(gym.Env):
         spec = self._check_terrain(options["terrain"]) if "terrain" in options else None
         ground = Ground.make(options["friction"]) if "friction" in options else None
         if ground is not None:  # first: a ground the rover cannot rest on raises here
+            self._state = None  # the world is rebuilt either way: a reset must follow
             self.sim.set_ground(ground)
         super().reset(seed=seed)
         if spec is not None:

@@ -190,7 +190,9 @@ class RoverSim:
                 self.rover_id, [position[0] + x_offset, position[1], position[2]], orientation
             )
         self.command_wheel_speeds(np.zeros(len(WHEEL_ORDER)))
-        return self._start_soil
+        start = self._start_soil  # copies: the start's readings must not change
+        return SoilReadings(start.sinkage.copy(), start.drawbar_pull.copy(),
+                            start.soil_normal_force.copy(), start.soil_resistive_torque.copy())
 
     def command_wheel_speeds(self, omega: NDArray[np.float64]) -> None:
         """Speed targets of the six wheel motors, rad/s (`run` drives them)."""

@@ -133,15 +133,14 @@ def _update(nodes: NDArray[np.float64], ends: NDArray[np.int64], chains: NDArray
             angles: NDArray[np.float64], angle_rates: NDArray[np.float64],
             motors: NDArray[np.float64], velocity: NDArray[np.float64],
             contact_angles: NDArray[np.float64]) -> None:
-    """`ContactAngleEstimator.update`, compiled (numba): ``contact_angles`` (rad) and each
-    side's body ``velocity`` (m/s; NaN: none yet) in place.
+    """`ContactAngleEstimator.update`: ``contact_angles`` (rad) and each side's body
+    ``velocity`` (m/s; NaN: none yet) in place.
 
-    The update runs every tick; in Python, the interpreter's overheads were several
-    times the arithmetic.  One call per tick, arrays only: the call itself, made after
-    a physics step has emptied the CPU's caches, costs as much as the work.
-    ``_update.py_func`` is the same code run as Python.  numba's cache follows this
-    file only: after editing the compiled functions of `smac_gym.rover.kinematics`,
-    delete ``smac_gym/traction/__pycache__`` (the tests catch a stale cache).
+    Compiled where numba is installed (the update runs every tick; in Python the
+    interpreter's overheads are several times the arithmetic).  One call per tick,
+    arrays only: the call itself, made after a physics step has emptied the CPU's
+    caches, costs as much as the work.  ``_update.py_func`` is the same code run as
+    Python.
     """
     rates = np.empty((3, 3))
     for side in range(len(wheels)):

@@ -207,8 +207,13 @@ def test_the_table_cache_is_bounded_by_bytes():
     first = soil_table(SAND, R, B)
     assert soil_table(SAND, R, B) is first  # built once
     assert 5e6 < first.nbytes < soil_module.TABLE_CACHE_BYTES
-    for k in range(8):
-        soil_table(Soil(f"s{k}", n=1.0, k_c=1e3 * (k + 1), k_phi=1e6, cohesion=500.0,
-                        friction_angle=30.0, shear_modulus=0.02), R, B)
-    kept = soil_module._tables.values()
-    assert sum(t.nbytes for t in kept) <= soil_module.TABLE_CACHE_BYTES and len(kept) >= 2
+    others = [Soil(f"s{k}", n=1.0, k_c=1e3 * (k + 1), k_phi=1e6, cohesion=500.0,
+                   friction_angle=30.0, shear_modulus=0.02) for k in range(8)]
+    soil_table(others[0], R, B)
+    assert soil_table(SAND, R, B) is first  # a hit: now the most recently used
+    for other in others[1:]:
+        soil_table(other, R, B)
+    kept = soil_module._tables
+    assert sum(t.nbytes for t in kept.values()) <= soil_module.TABLE_CACHE_BYTES
+    assert list(kept)[-1][0] is others[-1] and (others[0], R, B) not in kept  # oldest out
+    assert (SAND, R, B) not in kept and len(kept) >= 2

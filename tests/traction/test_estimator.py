@@ -200,7 +200,7 @@ def test_readings_of_the_wrong_length_are_refused():
 def test_compiling_writes_nothing_into_the_package(tmp_path):
     """No disk cache: a read-only install cannot fail on one, nor an edit run stale code."""
     package = Path(estimator_module.__file__).resolve().parents[1]
-    before = {p for p in package.rglob("*") if p.suffix in (".nbi", ".nbc")}
+    before = {p: p.stat().st_mtime_ns for p in package.rglob("*") if p.suffix in (".nbi", ".nbc")}
     script = textwrap.dedent("""
         import numpy as np
         from smac_gym.rover.assets import urdf_path
@@ -214,5 +214,5 @@ def test_compiling_writes_nothing_into_the_package(tmp_path):
     result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
                             timeout=300, env={"PATH": "/usr/bin:/bin", "HOME": str(tmp_path)})
     assert result.returncode == 0, result.stderr
-    after = {p for p in package.rglob("*") if p.suffix in (".nbi", ".nbc")}
-    assert after == before
+    after = {p: p.stat().st_mtime_ns for p in package.rglob("*") if p.suffix in (".nbi", ".nbc")}
+    assert after == before  # none written, none rewritten

@@ -11,8 +11,9 @@ spot.  SMAC (`smac_gym.policies.SMACPolicy`) reads every observation beside
 it.  Counted, per step:
 
 - ``exceptions``: anything the env raised (the episode ends there);
-- ``non_finite``: NaN or infinite values in the observation, the reward or
-  the ground truth of ``info``;
+- ``non_finite``: NaN or infinite values in the observation, the reward, its terms or
+  the ground truth of ``info`` (the soil's readings and energy included), after reset
+  and at every step;
 - ``explosions``: a body speed above 5 m/s or a jump of more than 0.5 m in one step;
 - ``deep_wheels``: a wheel centre more than 2 cm below the lowest place it can
   be on rigid ground (the ground dilated by the wheel, `Terrain.wheel_centre_path`);
@@ -42,6 +43,7 @@ from tqdm import tqdm
 import smac_gym  # noqa: F401  (registers the environments)
 from smac_gym.policies import SMACPolicy
 from smac_gym.rover.ground import GROUND_PRESETS
+from smac_gym.rover.state import SOIL_READINGS
 from smac_gym.rover.terrain import COURSE_X, PRESETS
 
 ENV_IDS = ("smac_gym/RockerBogie-v0", "smac_gym/Crab-v0")
@@ -55,7 +57,10 @@ FAILURES = ("exceptions", "non_finite", "explosions", "deep_wheels", "smac_failu
 EPISODE_STEPS = 400
 #: Ground-truth entries of ``info`` checked for non-finite values.
 INFO_ARRAYS = ("slip_velocity", "slip_ratio", "wheel_speed", "wheel_torque", "wheel_power",
-               "contact_normal_force", "wheel_centres", "base_position", "base_orientation")
+               "contact_normal_force", "wheel_centres", "base_position", "base_orientation",
+               *SOIL_READINGS, "energy", "progress", "distance_travelled")
+#: ... and of the ``info`` after reset.
+RESET_ARRAYS = ("base_position", "wheel_centres", "sinkage")
 
 
 def _actions(mode: str, rng: np.random.Generator) -> Any:
@@ -95,6 +100,8 @@ def soak_episode(seed: int) -> Counter:
     env = gym.make(env_id, terrain=terrain, friction=ground, max_episode_steps=EPISODE_STEPS)
     try:
         obs, info = env.reset(seed=seed)
+        counts["non_finite"] += int(not (np.isfinite(obs).all() and all(
+            np.isfinite(info[key]).all() for key in RESET_ARRAYS)))
         smac = SMACPolicy(env)
         rigid = env.unwrapped.ground.soil is None
         lowest = _lowest_centres(env)
@@ -113,7 +120,8 @@ def soak_episode(seed: int) -> Counter:
                 break
             counts["steps"] += 1
             finite = np.isfinite(obs).all() and math.isfinite(reward) and all(
-                np.isfinite(info[key]).all() for key in INFO_ARRAYS)
+                np.isfinite(info[key]).all() for key in INFO_ARRAYS) and all(
+                math.isfinite(term) for term in info["reward_terms"].values())
             counts["non_finite"] += int(not finite)
             jump = float(np.linalg.norm(info["base_position"] - before))
             counts["explosions"] += int(jump > MAX_JUMP or jump / dt > MAX_SPEED)

@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 
 from smac_gym.rover.assets import urdf_path
 from smac_gym.rover.checks import count, real
-from smac_gym.rover.geometry import SIDES, WHEEL_ORDER, RoverGeometry, side_wheels
+from smac_gym.rover.geometry import SIDES, WHEEL_ORDER, RoverGeometry
 from smac_gym.rover.ground import Ground
 from smac_gym.rover.reward import RewardWeights
 from smac_gym.rover.sensors import NoiseModel, Sensors, roll_pitch
@@ -441,15 +441,10 @@ class RoverEnv(gym.Env):
             raise RuntimeError("call reset() before ground_truth()")
         state = self._state
         forward = state.rotation[:, 0]
-        height = np.zeros(len(WHEEL_ORDER))
-        for side in SIDES:
-            wheels = side_wheels(side)
-            height[wheels] = self.terrain.height(state.wheel_centres[wheels, 0], side)
         return GroundTruth(
             wheel_centres=state.wheel_centres.copy(),
             contact_angles=state.contact_angles.copy(),
             contact_forces=state.contact_forces.copy(),
-            terrain_height=height,
             pitch=float(np.arctan2(-forward[2], np.hypot(forward[0], forward[1]))),
             suspension_angles=state.suspension_angles.copy(),
             terrain=self.terrain,

@@ -11,6 +11,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 from numpy.typing import NDArray
 
+from smac_gym.rover.geometry import SIDES, WHEEL_ORDER, side_wheels
 from smac_gym.rover.terrain import Terrain
 
 #: Gravitational acceleration, m/s².
@@ -113,11 +114,19 @@ class GroundTruth:
     (`RoverState.contact_angles`)."""
     contact_forces: NDArray[np.float64]
     """(6,) N, each wheel's normal force from the ground (`RoverState.contact_forces`)."""
-    terrain_height: NDArray[np.float64]
-    """(6,) m, the course's surface height under each wheel centre, on its side."""
     pitch: float
     """rad, the body's pitch, positive nose down."""
     suspension_angles: NDArray[np.float64]
     """rad, the passive joints' angles in `RoverGeometry.suspension_joints` order."""
     terrain: Terrain
     """The course (its profiles and wheel-centre paths)."""
+
+    @property
+    def terrain_height(self) -> NDArray[np.float64]:
+        """(6,) m, the course's surface height under each wheel centre, on its side (derived
+        from `wheel_centres` and `terrain`, computed when asked)."""
+        height = np.zeros(len(WHEEL_ORDER))
+        for side in SIDES:
+            wheels = side_wheels(side)
+            height[wheels] = self.terrain.height(self.wheel_centres[wheels, 0], side)
+        return height

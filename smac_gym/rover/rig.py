@@ -101,7 +101,7 @@ def run_rig(soil: Soil, radius: float, width: float, load: float, slip: float,
             client.changeDynamics(body, joint, linearDamping=0.0, angularDamping=0.0,
                                   jointDamping=0.0)
         client.setJointMotorControl2(body, 1, pybullet.VELOCITY_CONTROL, force=0.0)
-        track = SoilTracks(Terrain.preset("flat"), soil, radius, width, [0])
+        track = SoilTracks(Terrain.preset("flat"), soil, radius, width, [0], dt)
         omega = RIM_SPEED / radius
 
         def drive(seconds: float, v: float, w: float) -> list[tuple[float, float, float]]:

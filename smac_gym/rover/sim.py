@@ -144,7 +144,7 @@ class RoverSim:
         self.soil: SoilTracks | None = None
         if self.ground.soil is not None:
             self.soil = SoilTracks(terrain, self.ground.soil, self.geometry.wheel_radius,
-                                   self.geometry.wheel_width, self.model.wheel_side)
+                                   self.geometry.wheel_width, self.model.wheel_side, self.sim_dt)
 
     # ---------------------------------------------------------- changing it
     def set_terrain(self, terrain: Terrain) -> None:

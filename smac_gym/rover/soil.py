@@ -61,8 +61,22 @@ N_ARC = 48
 #: The deepest sinkage the model takes, in wheel radii: a wheel buried to its axle
 #: and a radius more (a spinning wheel can dig itself in).  Past one radius the
 #: contact arc stays the front quarter of the rim, and the stress under it keeps
-#: growing with depth.
+#: growing with depth.  Deeper, the soil closes over the rim: the wheel is
+#: embedded, and `SoilTracks` (``smac_gym.rover.soil_track``) stalls it.
 MAX_SINKAGE = 2.0
+#: An embedded wheel's stall (the model's answer past `MAX_SINKAGE`): the soil that
+#: closes over the rim holds the wheel centre against moving along the surface and
+#: sideways, as a damper that would stop this mass (kg) in one time step (a rate of
+#: STALL_MASS / Δt, N·s/m), ramped in over `STALL_RAMP` radii past `MAX_SINKAGE`:
+#: the rigid bed under the soil must not become a road for a buried wheel.  It
+#: stands for the bulldozing resistance of the soil ahead of the wheel (passive earth
+#: pressure over its whole buried depth, Wong 2008 §2.3: hundreds of newtons for these
+#: wheels, beyond any thrust they develop), which as a force would chatter when
+#: integrated explicitly.  A damper is its stiffest stable form: explicit damping
+#: stays stable below 2·mass / Δt, and a wheel with its share of the rover carries
+#: more than 1 kg at any time step.
+STALL_MASS = 2.0
+STALL_RAMP = 0.25
 #: Angle of maximum normal stress, θ_m = (c₁ + c₂·|s|)·θ₁ (Ishigami et al. 2007).
 THETA_M = (0.4, 0.15)
 #: Below this speed (m/s) the contact is treated as coming to rest: the shear

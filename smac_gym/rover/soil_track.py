@@ -33,7 +33,14 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from smac_gym.rover.soil import REST_SPEED, Soil, soil_table
+from smac_gym.rover.soil import (
+    MAX_SINKAGE,
+    REST_SPEED,
+    STALL_MASS,
+    STALL_RAMP,
+    Soil,
+    soil_table,
+)
 from smac_gym.rover.terrain import RESOLUTION, Terrain
 
 
@@ -76,12 +83,17 @@ class SoilTracks:
         radius: wheel radius, m.
         width: wheel width, m.
         sides: for each wheel, 0 if it runs on the left profile, 1 on the right.
+        time_step: the physics time step, s (an embedded wheel's stall, `STALL_MASS`).
     """
 
     def __init__(self, terrain: Terrain, soil: Soil, radius: float, width: float,
-                 sides: list[int]) -> None:
+                 sides: list[int], time_step: float) -> None:
         self.soil, self.radius, self.width = soil, float(radius), float(width)
         self.table = soil_table(soil, self.radius, self.width)
+        #: the sinkage past which a wheel is embedded and stalls, m
+        self.embedded = MAX_SINKAGE * self.radius
+        #: an embedded wheel's stall rate, N·s/m
+        self.stall = STALL_MASS / float(time_step)
         self.sides = [int(side) for side in sides]
         self.x0 = float(terrain.x[0])
         self.cells = len(terrain.x)
@@ -174,6 +186,10 @@ class SoilTracks:
             if v_n < 0.0:  # sinking: the soil's damping
                 normal -= soil.damping * self.width * r * theta_e * v_n
             pull *= travel
+            if sinkage > self.embedded:  # the soil closed over the rim: the wheel stalls
+                hold = self.stall * min((sinkage - self.embedded) / (STALL_RAMP * r), 1.0)
+                pull -= hold * v_t
+                lateral -= hold * v_lat
             moment = -travel * torque  # the soil's torque about the axle
             # a point on the contact whose moment about the axle is the soil's torque:
             # with the offset o = o_t·t + o_n·n, the moment is o_n·F_t − o_t·F_n

@@ -7,7 +7,7 @@ from gymnasium.utils.env_checker import check_env
 
 from smac_gym import GROUND_PRESETS, SOIL_PRESETS, Ground, Soil, Terrain
 from smac_gym.rover.rig import run_rig
-from smac_gym.rover.soil import equilibrium
+from smac_gym.rover.soil import MAX_SINKAGE, equilibrium
 from smac_gym.rover.state import SOIL_READINGS
 from smac_gym.rover.terrain import course_grid
 from tests.helpers import ENV_ID
@@ -196,3 +196,22 @@ def test_a_soil_the_rover_cannot_rest_on_is_refused_not_started(make_env):
     again, info = env.reset(seed=0)
     assert info["ground"] == "sand"
     np.testing.assert_array_equal(first, again)
+
+
+def test_a_wheel_buried_past_the_models_depth_stalls_and_the_bed_is_no_road(make_env):
+    """A soil too soft to carry a driving wheel within `MAX_SINKAGE` radii let the wheels
+    sink to the rigid bed 0.2 m down, where the rover then drove on at wood's friction
+    (1.37 m more to the goal on flat, faster than its wheels turned).  A buried wheel
+    stays buried: the rover creeps a few centimetres at most."""
+    soft = Soil("soft", n=1.1, k_c=0.0, k_phi=1e5, cohesion=1040.0, friction_angle=28.0,
+                shear_modulus=0.01)
+    env = make_env(terrain="flat", friction=soft)
+    radius = env.unwrapped.geometry.wheel_radius
+    rim_speed = env.unwrapped.max_wheel_speed * radius
+    _, infos = drive(env, 0, 200, command=1.0)
+    x = np.array([info["base_position"][0] for info in infos])
+    buried = np.flatnonzero([info["sinkage"].max() > MAX_SINKAGE * radius for info in infos])
+    assert buried.size and buried[0] < 100  # the wheels do dig in past the model's depth
+    assert x[-1] - x[buried[0]] < 0.15  # and then stay there (a stall, not a road)
+    assert np.diff(x).max() / env.unwrapped.dt < rim_speed
+    assert not infos[-1]["is_success"]

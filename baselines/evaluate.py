@@ -29,9 +29,12 @@ stops the worker processes and exits with status 128 + the signal's number.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
+import importlib.util
 import itertools
 import json
+import logging
 import multiprocessing
 import os
 import platform
@@ -39,11 +42,25 @@ import shutil
 import signal
 import sys
 import tempfile
+import threading
 import time
 import zipfile
+from collections.abc import Iterator
 from importlib import metadata
 from pathlib import Path
 from typing import Any
+
+
+def _stop_while_importing(signum: int, frame: Any) -> None:
+    """SIGINT or SIGTERM before `main` takes over: nothing has started, so stop now, saying so."""
+    sys.stderr.write(f"\nevaluate.py: stopped by {signal.Signals(signum).name}; "
+                     "no results written\n")
+    raise SystemExit(128 + signum)
+
+
+if __name__ == "__main__":  # the imports below take a second or two
+    for _signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(_signum, _stop_while_importing)
 
 from tqdm import tqdm
 
@@ -140,11 +157,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         parser.error("--episodes, --workers and --batch must be at least 1")
     if args.address is not None and args.backend != "ray":
         parser.error("--address needs --backend ray")
-    if args.backend == "ray":
-        try:
-            import ray  # noqa: F401
-        except ImportError:
-            parser.error("--backend ray needs Ray: pip install -e '.[ray]'")
+    # found, not imported: an environment variable must be set first (run_tasks_ray)
+    if args.backend == "ray" and importlib.util.find_spec("ray") is None:
+        parser.error("--backend ray needs Ray: pip install -e '.[ray]'")
     learned = [p for p in args.policies if p in LEARNED]
     if args.model is not None and len(learned) != 1:
         parser.error("--model needs exactly one learned policy in --policies "
@@ -367,44 +382,114 @@ def run_tasks_ray(tasks: list[Task], args: argparse.Namespace, progress: Progres
     """Every task's result, one Ray task each (one CPU), on the cluster at ``--address`` or
     a local Ray with ``--workers`` CPUs.  At most two tasks per CPU are in flight
     (backpressure); the rest wait here.  A signal or a failed task cancels the rest."""
+    # read when Ray is imported (see _ray_session)
+    os.environ.setdefault("RAY_DISABLE_FAILURE_SIGNAL_HANDLER", "1")
     import ray  # the ray extra: only this backend needs it
 
-    if args.address is None:
-        ray.init(address="local", num_cpus=args.workers, include_dashboard=False,
-                 log_to_driver=False, configure_logging=False)  # a new Ray, even beside another
-    else:
-        ray.init(address=args.address, log_to_driver=False, configure_logging=False)
-    # ray.init installs its own handlers, and an exception raised inside ray.wait's C code
-    # comes out as a SystemError: the signal is noted here and raised between waits
+    # an exception raised inside ray.wait's C code comes out as a SystemError: a signal
+    # is noted here and raised between waits
     signals: list[int] = []
+
+    def note(signum: int, frame: Any) -> None:
+        signals.append(signum)
+
     for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, lambda signum, frame: signals.append(signum))
-    remote = ray.remote(num_cpus=1, max_retries=0)(_run)
-    limit = 2 * max(1, int(ray.cluster_resources().get("CPU", 1)))
+        signal.signal(signum, note)
     todo, pending, results = list(reversed(tasks)), {}, {}
-    try:
-        while todo or pending:
-            while todo and len(pending) < limit:
-                task = todo.pop()
-                pending[remote.remote(task, args)] = task
-            done: list = []
-            while not done:
-                if signals:
-                    raise Interrupted(signals[0])
-                done, _ = ray.wait(list(pending), num_returns=1, timeout=0.5)
-            ref = done[0]
-            task = pending.pop(ref)
-            try:
-                results[task] = ray.get(ref)
-            except ray.exceptions.RayError as error:
-                raise TaskFailed.of(task, error.cause if isinstance(
-                    error, ray.exceptions.RayTaskError) else error) from None
-            progress.finished(task)
-    finally:
-        for ref in pending:
-            ray.cancel(ref, force=True)
-        ray.shutdown()
+    with _ray_session(ray, args):
+        for signum in (signal.SIGINT, signal.SIGTERM):  # ours again, whatever Ray's start set
+            signal.signal(signum, note)
+        try:
+            if signals:
+                raise Interrupted(signals[0])
+            remote = ray.remote(num_cpus=1, max_retries=0)(_run)
+            limit = 2 * max(1, int(ray.cluster_resources().get("CPU", 1)))
+            while todo or pending:
+                while todo and len(pending) < limit:
+                    task = todo.pop()
+                    pending[remote.remote(task, args)] = task
+                done: list = []
+                while not done:
+                    if signals:
+                        raise Interrupted(signals[0])
+                    done, _ = ray.wait(list(pending), num_returns=1, timeout=0.5)
+                ref = done[0]
+                task = pending.pop(ref)
+                try:
+                    results[task] = ray.get(ref)
+                except ray.exceptions.RayError as error:
+                    raise TaskFailed.of(task, error.cause if isinstance(
+                        error, ray.exceptions.RayTaskError) else error) from None
+                progress.finished(task)
+        finally:
+            for ref in pending:
+                ray.cancel(ref, force=True)
     return results
+
+
+@contextlib.contextmanager
+def _ray_session(ray: Any, args: argparse.Namespace) -> Iterator[None]:
+    """Ray while the block runs: a new local Ray with ``--workers`` CPUs, or the cluster at
+    ``--address``; shut down after it, however it ends.
+
+    Ray's start cannot be interrupted cleanly from the main thread: ``ray.init``
+    replaces the SIGTERM handler with one that exits at once (status 15, nothing
+    cleaned up), a signal while it spawns its processes orphans some of them (its
+    dashboard and runtime-env agents), and its core worker's failure handler turns a
+    SIGTERM into an abort (status 134).  So Ray is started, and later shut down, in a
+    helper thread that lives as long as the session (Ray's processes die with the
+    thread that started them: Linux's parent-death signal), with that failure handler
+    off (``RAY_DISABLE_FAILURE_SIGNAL_HANDLER``, which the caller sets before importing
+    Ray, inherited by Ray's processes); the
+    main thread stays free to run the caller's signal handlers, which note a signal
+    for the caller to act on once Ray is up.
+    """
+    if args.address is None:  # a new Ray, even beside another
+        options = {"address": "local", "num_cpus": args.workers, "include_dashboard": False}
+    else:
+        options = {"address": args.address}
+    up, finished = threading.Event(), threading.Event()
+    failed: list[BaseException] = []
+
+    def own() -> None:
+        try:
+            ray.init(**options, log_to_driver=False, configure_logging=False)
+            up.set()
+            finished.wait()
+        except BaseException as error:  # noqa: BLE001  (raised in the main thread below)
+            failed.append(error)
+        finally:
+            ray.shutdown()
+            up.set()
+
+    worker_log = logging.getLogger("ray._private.worker")
+    quiet = _Without("SIGTERM handler is not set")  # Ray's note that this is not the main thread
+    worker_log.addFilter(quiet)
+    thread = threading.Thread(target=own, name="ray", daemon=True)
+    thread.start()
+    try:
+        while not up.wait(0.1):  # short waits: the main thread runs the signal handlers
+            pass
+        worker_log.removeFilter(quiet)
+        if failed:
+            raise failed[0]
+        yield
+    finally:
+        finished.set()
+        while thread.is_alive():
+            thread.join(0.1)
+        worker_log.removeFilter(quiet)
+
+
+class _Without(logging.Filter):
+    """Drops the log records whose message contains ``text``."""
+
+    def __init__(self, text: str) -> None:
+        super().__init__()
+        self.text = text
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return self.text not in record.getMessage()
 
 
 def versions(names: tuple[str, ...]) -> dict[str, str]:

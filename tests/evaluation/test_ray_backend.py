@@ -6,6 +6,7 @@ import signal
 import subprocess
 import sys
 import time
+import uuid
 from pathlib import Path
 
 import pytest
@@ -60,3 +61,43 @@ def test_a_signal_cancels_the_ray_run_without_a_traceback(tmp_path):
     assert process.returncode == 128 + signal.SIGINT, stderr[-2000:]
     assert "Traceback" not in stderr and "stopped by SIGINT" in stderr
     assert not (tmp_path / "summary.md").exists()
+
+
+def _processes_with(tag: str) -> set[int]:
+    """The live processes whose environment holds ``tag`` (which their ancestor was given)."""
+    found = set()
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            environ = (entry / "environ").read_bytes()
+            state = (entry / "stat").read_text().rsplit(")", 1)[1].split()[0]
+        except OSError:
+            continue
+        if state != "Z" and tag.encode() in environ:
+            found.add(int(entry.name))
+    return found
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir(), reason="reads the process table in /proc")
+@pytest.mark.parametrize("delay", [0.5, 3.0, 4.5, 6.0])
+def test_sigterm_while_ray_starts_exits_143_and_leaves_no_process(tmp_path, delay):
+    """From the first second: exit status 143, the message, no process of Ray's left behind
+    (Ray's own start-up handlers exited with 15 or 134 and orphaned its agents)."""
+    tag = f"SMAC_GYM_TEST_RUN={uuid.uuid4().hex}"
+    process = subprocess.Popen(
+        [sys.executable, str(SCRIPT), "--backend", "ray", "--policies", "uniform",
+         "--terrains", "hill", "--frictions", "high", "--episodes", "2", "--workers", "1",
+         "--out", str(tmp_path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        env={**os.environ, "MPLBACKEND": "Agg", **dict([tag.split("=")])})
+    time.sleep(delay)  # importing, Ray starting its processes, its first worker starting
+    process.send_signal(signal.SIGTERM)
+    _, stderr = process.communicate(timeout=120)
+    assert process.returncode == 128 + signal.SIGTERM, stderr[-2000:]
+    assert "stopped by SIGTERM" in stderr and "Traceback" not in stderr, stderr[-2000:]
+    assert "SIGTERM received" not in stderr, stderr[-2000:]  # no core dump of a signal
+    assert not (tmp_path / "summary.md").exists()
+    deadline = time.time() + 10  # Ray's daemons may take a moment to exit
+    while (left := _processes_with(tag)) and time.time() < deadline:
+        time.sleep(0.5)
+    assert not left, [Path(f"/proc/{pid}/cmdline").read_bytes()[:60] for pid in left]

@@ -25,16 +25,22 @@ __version__ = "0.1.0"
 #: Control steps before TimeLimit truncates an episode (50 s at the default 20 Hz).
 MAX_EPISODE_STEPS = 1000
 
+# Without Gymnasium's passive env checker: when the first reset raises (a ground the rover
+# cannot rest on, refused), the checker of Gymnasium 1.4 is left without the reset's data
+# and its first step raises TypeError, though the env is fine.  The env passes
+# gymnasium.utils.env_checker.check_env (tests/rover/test_env.py).
 register(
     id="smac_gym/RockerBogie-v0",
     entry_point="smac_gym.rover.env:RoverEnv",
     max_episode_steps=MAX_EPISODE_STEPS,
+    disable_env_checker=True,
     kwargs={"rover": "rocker_bogie"},
 )
 register(
     id="smac_gym/Crab-v0",
     entry_point="smac_gym.rover.env:RoverEnv",
     max_episode_steps=MAX_EPISODE_STEPS,
+    disable_env_checker=True,
     kwargs={"rover": "crab"},
 )
 

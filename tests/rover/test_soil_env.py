@@ -215,3 +215,16 @@ def test_a_wheel_buried_past_the_models_depth_stalls_and_the_bed_is_no_road(make
     assert x[-1] - x[buried[0]] < 0.15  # and then stay there (a stall, not a road)
     assert np.diff(x).max() / env.unwrapped.dt < rim_speed
     assert not infos[-1]["is_success"]
+
+
+def test_after_a_first_reset_refused_the_env_resets_and_steps(make_env):
+    """Gymnasium's passive checker, left without the first reset's data when it raised,
+    made the first step raise TypeError."""
+    clay = Soil("stiff", n=1.1, k_c=0.99e3, k_phi=1528.43e3, cohesion=1e5,
+                friction_angle=28.0, shear_modulus=0.01)
+    env = make_env(terrain="flat")
+    with pytest.raises(ValueError, match="does not come to rest"):
+        env.reset(seed=0, options={"friction": clay})
+    env.reset(seed=0)
+    observation, *_ = env.step(np.zeros(6, np.float32))
+    assert np.isfinite(observation).all()

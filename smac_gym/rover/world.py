@@ -16,6 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 from smac_gym.rover.console import quiet
 from smac_gym.rover.geometry import WHEEL_ORDER, RoverGeometry, wheel_joint, wheel_link
@@ -40,14 +41,21 @@ MAX_SERVO_STEP = 1.5
 SOIL_DEPTH = 0.2
 
 
-def heightfield_data(terrain: Terrain, on_soil: bool) -> list[float]:
-    """The heightfield's samples for ``terrain``, m (on soil: the rigid bed under it)."""
-    y = (np.arange(TRACK_COLUMNS) - 0.5 * (TRACK_COLUMNS - 1)) * TRACK_COLUMN_SPACING
+def rigid_profiles(terrain: Terrain, on_soil: bool) -> tuple[NDArray, NDArray]:
+    """The rigid surface under each side of the track, m: the course, or on soil the bed
+    under the soil (never below `HEIGHT_RANGE`) with the course's rigid parts on it."""
     left, right = terrain.z_left, terrain.z_right
-    if on_soil:  # the rigid bed under the soil (never below the range), and obstacles on it
+    if on_soil:
         floor = HEIGHT_RANGE[0]  # below it, PyBullet would re-centre the whole heightfield
         left = np.where(terrain.rigid_left, left, np.maximum(left - SOIL_DEPTH, floor))
         right = np.where(terrain.rigid_right, right, np.maximum(right - SOIL_DEPTH, floor))
+    return left, right
+
+
+def heightfield_data(terrain: Terrain, on_soil: bool) -> list[float]:
+    """The heightfield's samples for ``terrain``, m (`rigid_profiles` across the track)."""
+    y = (np.arange(TRACK_COLUMNS) - 0.5 * (TRACK_COLUMNS - 1)) * TRACK_COLUMN_SPACING
+    left, right = rigid_profiles(terrain, on_soil)
     heights = np.where(y[None, :] > 0, left[:, None], right[:, None])
     heights[0, 0], heights[0, -1] = HEIGHT_RANGE  # pin the vertical origin
     # PyBullet reads row-major by column: sample (i = x index, j = y index) at i + j·rows.

@@ -1,0 +1,227 @@
+"""One soak episode: an env drawn from a seed, driven, and every step checked.
+
+Three kinds, drawn from the seed: a fresh env driven for one episode (a fifth of
+them 1 200 steps long), one env reused over three episodes whose resets switch the
+course and ground, or a replay that drives one seed four times (the same env again,
+after a switch to another ground and back, and a fresh env) and compares the runs
+bit for bit.  `soak_episode` counts what it finds (`smac_gym.soak` lists the counts).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from collections import Counter
+from dataclasses import replace
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import NDArray
+
+import smac_gym  # noqa: F401  (registers the environments)
+from smac_gym.policies import SMACPolicy
+from smac_gym.rover.state import SOIL_READINGS
+from smac_gym.rover.terrain import COURSE_X, Terrain
+from smac_gym.rover.world import rigid_profiles
+from smac_gym.soak import draws
+
+#: Failure thresholds: body speed, m/s; jump in one control step, m; depth below the
+#: lowest wheel-centre height the rigid surface allows, m.
+MAX_SPEED, MAX_JUMP, MAX_DEPTH = 5.0, 0.5, 0.02
+#: Steps of an episode, of a long one, and of each of a reused env's episodes.
+EPISODE_STEPS, LONG_STEPS, LEG_STEPS = 400, 1200, 150
+#: Steps of each run of a replay.
+REPLAY_STEPS = 100
+#: Ground-truth entries of ``info`` checked for non-finite values at every step ...
+INFO_ARRAYS = ("slip_velocity", "slip_ratio", "wheel_speed", "wheel_torque", "wheel_power",
+               "contact_normal_force", "wheel_centres", "base_position", "base_orientation",
+               *SOIL_READINGS, "energy", "progress", "distance_travelled")
+#: ... and after reset.
+RESET_ARRAYS = ("base_position", "wheel_centres", "sinkage")
+#: What a world the rover cannot rest on raises (`RoverSim`): a refusal, not a failure.
+REFUSAL = "does not come to rest"
+
+
+class EpisodeCounts(Counter):
+    """An episode's counts, and a line on each failure that raised (``notes``)."""
+
+    def __init__(self, seed: int) -> None:
+        super().__init__(episodes=1)
+        self.seed = seed
+        self.notes: list[str] = []
+
+    def fail(self, key: str, error: BaseException) -> None:
+        self[key] += 1
+        self.notes.append(f"seed {self.seed}: {key}: {type(error).__name__}: {error}"[:300])
+
+
+def soak_episode(seed: int) -> EpisodeCounts:
+    """One soak episode drawn from ``seed``; its counts."""
+    rng = np.random.default_rng(seed)
+    counts = EpisodeCounts(seed)
+    env_id = draws.draw_env_id(rng)
+    kind = str(rng.choice(["fresh", "reuse", "replay"], p=[0.7, 0.2, 0.1]))
+    counts[kind] += 1
+    course, ground = _course(rng, counts), _ground(rng, counts)
+    steps = LONG_STEPS if kind == "fresh" and rng.random() < 0.2 else EPISODE_STEPS
+    counts["long_episodes"] += steps == LONG_STEPS
+    env = _make(env_id, course, ground, steps, counts)
+    if env is None:
+        return counts
+    try:
+        if kind == "fresh":
+            _drive(env, seed, steps, counts)
+        elif kind == "reuse":
+            for leg in range(3):
+                options = {"terrain": _course(rng, counts), "friction": _ground(rng, counts)}
+                counts["ground_switches"] += 1
+                _drive(env, seed + leg, LEG_STEPS, counts, options)
+        else:
+            _replay(env, env_id, course, ground, seed, rng, counts)
+    except Exception as error:  # noqa: BLE001  (counted; the soak goes on)
+        counts.fail("exceptions", error)
+    finally:
+        env.close()
+    return counts
+
+
+def _course(rng: np.random.Generator, counts: EpisodeCounts) -> str | Terrain:
+    kind, course = draws.draw_course(rng)
+    counts[f"course_{kind}"] += 1
+    return course
+
+
+def _ground(rng: np.random.Generator, counts: EpisodeCounts) -> Any:
+    kind, ground = draws.draw_ground(rng)
+    counts[f"ground_{kind}"] += 1
+    return ground
+
+
+def _refused(error: Exception, counts: EpisodeCounts) -> None:
+    """A world the rover cannot rest on is refused (counted); anything else is a failure."""
+    if isinstance(error, ValueError) and REFUSAL in str(error):
+        counts["refused"] += 1
+    else:
+        counts.fail("exceptions", error)
+
+
+def _make(env_id: str, course: Any, ground: Any, steps: int,
+          counts: EpisodeCounts) -> gym.Env | None:
+    try:
+        return gym.make(env_id, terrain=course, friction=ground, max_episode_steps=steps)
+    except Exception as error:  # noqa: BLE001
+        _refused(error, counts)
+        return None
+
+
+def _drive(env: gym.Env, seed: int, steps: int, counts: EpisodeCounts,
+           options: dict[str, Any] | None = None, mode: str | None = None) -> str:
+    """Reset (with ``options``) and drive up to ``steps`` steps, checking each; a digest of
+    the observations and rewards (a refused reset is counted, then reset without options).
+
+    The actions, and a bad action now and then, are drawn from ``seed``.
+    """
+    rng = np.random.default_rng([seed, 1])
+    try:
+        obs, info = env.reset(seed=seed, options=options)
+    except Exception as error:  # noqa: BLE001
+        _refused(error, counts)
+        obs, info = env.reset(seed=seed)  # the env keeps its world: it must still work
+    digest = hashlib.sha256(obs.tobytes())
+    counts["non_finite"] += int(not (np.isfinite(obs).all() and all(
+        np.isfinite(info[key]).all() for key in RESET_ARRAYS)))
+    smac = SMACPolicy(env)
+    rover = env.unwrapped
+    lowest = _lowest_centres(rover.terrain, rover.ground.soil is not None,
+                             rover.geometry.wheel_radius)
+    bad_at = int(rng.integers(steps)) if rng.random() < 0.3 else -1
+    before = info["base_position"]
+    mode = mode or draws.draw_mode(rng)
+    soil = rover.ground.soil
+    on = "steps_on_rigid" if soil is None else (
+        "steps_on_fuzzed_soil" if soil.name == draws.FUZZED else "steps_on_soil_preset")
+    for step, action in enumerate(draws.actions(mode, rng)):
+        if step == bad_at:
+            action = _bad_actions(env, rng, counts)
+        try:
+            smac_action, _ = smac.predict(obs, episode_start=step == 0)
+            counts["smac_failures"] += int(not np.isfinite(smac_action).all())
+        except Exception as error:  # noqa: BLE001
+            counts.fail("smac_failures", error)
+        obs, reward, terminated, truncated, info = env.step(action.astype(np.float32))
+        counts["steps"] += 1
+        counts[on] += 1
+        digest.update(obs.tobytes())
+        digest.update(np.float64(reward).tobytes())
+        finite = np.isfinite(obs).all() and math.isfinite(reward) and all(
+            np.isfinite(info[key]).all() for key in INFO_ARRAYS) and all(
+            math.isfinite(term) for term in info["reward_terms"].values())
+        counts["non_finite"] += int(not finite)
+        jump = float(np.linalg.norm(info["base_position"] - before))
+        counts["explosions"] += int(jump > MAX_JUMP or jump / rover.dt > MAX_SPEED)
+        before = info["base_position"]
+        if finite:
+            counts["deep_wheels"] += deep_wheels(info["wheel_centres"], lowest)
+        if terminated or truncated or step + 1 >= steps:
+            break
+    return digest.hexdigest()
+
+
+def _bad_actions(env: gym.Env, rng: np.random.Generator, counts: EpisodeCounts) -> NDArray:
+    """Try one or two invalid actions (each must be refused with its error), then return a
+    finite out-of-range one (clipped, not refused) for the step."""
+    for name in rng.choice(list(draws.BAD_ACTIONS), size=int(rng.integers(1, 3)), replace=False):
+        action, error = draws.BAD_ACTIONS[name]
+        try:
+            env.step(action)
+        except error:
+            counts["bad_actions_refused"] += 1
+        except Exception as wrong:  # noqa: BLE001  (refused, but with the wrong error)
+            counts.fail("bad_actions_accepted", wrong)
+        else:
+            counts.fail("bad_actions_accepted", ValueError(f"{name} action accepted"))
+    counts["huge_actions"] += 1
+    return draws.HUGE_ACTION
+
+
+def _replay(env: gym.Env, env_id: str, course: Any, ground: Any, seed: int,
+            rng: np.random.Generator, counts: EpisodeCounts) -> None:
+    """Drive ``seed`` four ways (this env, again, after another ground, a fresh env) and
+    count runs that differ from the first."""
+    mode = draws.draw_mode(rng)
+    first = _drive(env, seed, REPLAY_STEPS, counts, mode=mode)
+    runs = [_drive(env, seed, REPLAY_STEPS, counts, mode=mode)]
+    _, other = draws.draw_ground(rng)
+    counts["ground_switches"] += 2
+    _drive(env, seed + 1, 20, counts, {"friction": other})
+    runs.append(_drive(env, seed, REPLAY_STEPS, counts, {"terrain": course, "friction": ground},
+                       mode=mode))
+    fresh = _make(env_id, course, ground, EPISODE_STEPS, counts)
+    if fresh is not None:
+        try:
+            runs.append(_drive(fresh, seed, REPLAY_STEPS, counts, mode=mode))
+        finally:
+            fresh.close()
+    counts["determinism_checks"] += len(runs)
+    counts["nondeterministic"] += sum(run != first for run in runs)
+
+
+def _lowest_centres(terrain: Terrain, on_soil: bool, radius: float
+                    ) -> dict[str, tuple[NDArray, NDArray]]:
+    """The lowest a wheel centre can be on each side: the rigid surface dilated by the wheel
+    (on soil, the bed under the soil and the rigid parts of the course on it)."""
+    left, right = rigid_profiles(terrain, on_soil)
+    rigid = replace(terrain, z_left=left, z_right=right)
+    return {side: rigid.wheel_centre_path(radius, side) for side in ("left", "right")}
+
+
+def deep_wheels(centres: NDArray, lowest: dict[str, tuple[NDArray, NDArray]]) -> int:
+    """Wheels whose centre is more than `MAX_DEPTH` below the lowest it can be."""
+    deep = 0
+    for x, y, z in centres:
+        if not COURSE_X[0] < x < COURSE_X[1]:
+            continue
+        path_x, path_z = lowest["left" if y > 0 else "right"]
+        deep += int(z < np.interp(x, path_x, path_z) - MAX_DEPTH)
+    return deep

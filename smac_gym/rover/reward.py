@@ -21,6 +21,10 @@ from dataclasses import dataclass, fields
 
 from smac_gym.rover.checks import real
 
+#: The largest weight, in magnitude: a step's terms stay finite (a weight of 10³⁰⁸ times a
+#: joule overflowed the reward to inf).
+MAX_WEIGHT = 1e6
+
 
 @dataclass(frozen=True)
 class RewardWeights:
@@ -33,8 +37,9 @@ class RewardWeights:
     failure_penalty: float = 10.0
 
     def __post_init__(self) -> None:
-        for f in fields(self):  # finite numbers (numpy's too), stored as floats
-            object.__setattr__(self, f.name, real(f.name, getattr(self, f.name)))
+        for f in fields(self):  # finite numbers (numpy's too) up to MAX_WEIGHT, stored as floats
+            object.__setattr__(self, f.name, real(f.name, getattr(self, f.name),
+                                                  -MAX_WEIGHT, MAX_WEIGHT, low_open=False))
 
     def terms(
         self, progress: float, slip: float, energy: float, success: bool, failure: bool

@@ -35,6 +35,11 @@ from numpy.typing import NDArray
 from smac_gym.rover.checks import real
 from smac_gym.rover.state import GRAVITY, RoverState
 
+#: The largest noise σ a `NoiseModel` takes (rad, rad/s or m/s²), and the largest
+#: ``sensor_noise`` scale: their product stays far inside float32's range.
+MAX_NOISE_STD = 1e3
+MAX_NOISE_SCALE = 1e3
+
 
 @dataclass(frozen=True)
 class NoiseModel:
@@ -52,10 +57,14 @@ class NoiseModel:
     encoder_resolution: float = 2 * np.pi / 4096
 
     def __post_init__(self) -> None:
-        for f in fields(self):  # σ's ≥ 0, resolutions > 0: a NaN or a zero would give NaN readings
+        # σ's ≥ 0, resolutions > 0: a NaN or a zero would give NaN readings; σ's up to
+        # MAX_NOISE_STD and resolutions up to a turn: far larger ones overflow the float32
+        # observation to inf, and mean nothing as a sensor
+        for f in fields(self):
             resolution = f.name.endswith("resolution")
-            object.__setattr__(self, f.name, real(f"NoiseModel.{f.name}", getattr(self, f.name),
-                                                  0.0, low_open=resolution))
+            object.__setattr__(self, f.name, real(
+                f"NoiseModel.{f.name}", getattr(self, f.name), 0.0,
+                2 * np.pi if resolution else MAX_NOISE_STD, low_open=resolution))
 
 
 def roll_pitch(rotation: NDArray[np.float64]) -> tuple[float, float]:
@@ -85,7 +94,7 @@ class Sensors:
     def __init__(
         self, n_joints: int, dt: float, scale: float = 1.0, noise: NoiseModel | None = None
     ) -> None:
-        scale = real("sensor_noise", scale, 0.0, low_open=False)
+        scale = real("sensor_noise", scale, 0.0, MAX_NOISE_SCALE, low_open=False)
         self.n_joints = n_joints
         self.dt = dt
         self.scale = float(scale)

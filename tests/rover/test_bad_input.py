@@ -58,6 +58,9 @@ def test_reset_checks_every_option_before_applying_any(make_env):
     ({"energy_weight": -float("inf")}, ValueError, "energy_weight"),
     ({"friction": True}, TypeError, "friction"),
     ({"sensor_noise": float("nan")}, ValueError, "sensor_noise"),
+    ({"sensor_noise": 1e300}, ValueError, "sensor_noise"),  # the observation overflowed to inf
+    ({"energy_weight": 1e308}, ValueError, "energy_weight"),  # the reward overflowed to inf
+    ({"slip_weight": -1e300}, ValueError, "slip_weight"),
     ({"target_speed": "fast"}, TypeError, "target_speed"),
 ])
 def test_make_refuses_bad_arguments_naming_them(kwargs, error, message):
@@ -73,7 +76,8 @@ def test_numpy_numbers_are_numbers(make_env):
 
 
 @pytest.mark.parametrize("field, value", [("gyro_std", float("nan")), ("encoder_resolution", 0.0),
-                                          ("accel_std", -1.0)])
+                                          ("accel_std", -1.0), ("gyro_std", 1e300),
+                                          ("encoder_resolution", 1e300)])
 def test_a_noise_model_that_would_give_nan_readings_is_refused(field, value):
     with pytest.raises(ValueError, match=f"NoiseModel.{field}"):
         NoiseModel(**{field: value})

@@ -20,6 +20,9 @@ def test_a_wheel_below_the_lowest_possible_centre_is_counted():
     lowest = {"left": path, "right": path}
     centres = np.array([[1.0, 0.3, 0.07], [1.0, -0.3, 0.05], [9.0, 0.3, -1.0]])  # last: off course
     assert episode.deep_wheels(centres, lowest) == 1
+    # near the middle of the track the heightfield runs from one side's profile to the other's
+    lowest["right"] = (path[0], path[1] - 0.2)
+    assert episode.deep_wheels(np.array([[1.0, 0.1, 0.0], [1.0, 0.4, 0.0]]), lowest) == 1
 
 
 def test_on_soil_the_lowest_centre_is_the_bed_under_the_soil():

@@ -8,8 +8,9 @@ Each episode draws from its seed (`smac_gym.soak.draws`): a rover (rocker-bogie 
 CRAB); a course (every preset, ``random`` included, or a random profile from
 `Terrain.from_profile` with random rigid stretches and deep dips); a ground (every
 preset, a random μ, or random `Soil` parameters inside and at the edges of the ranges
-`Soil` accepts); an action mode (uniform random, bang-bang, sticky random, all wheels
-reversing, turning on the spot), and now and then invalid actions.  Episodes are
+`Soil` accepts); now and then random sensor noise, reward weights and rates; an action
+mode (uniform random, bang-bang, sticky random, all wheels reversing, turning on the
+spot), and now and then invalid actions.  Episodes are
 fresh envs (a fifth of them 1 200 steps long), envs reused over three episodes whose
 resets switch course and ground, or replays of one seed compared bit for bit
 (`smac_gym.soak.episode`).  SMAC (`smac_gym.policies.SMACPolicy`) reads every
@@ -33,7 +34,7 @@ Failures (each should stay 0; the exit status is 1 when one is not):
 
 Also counted (what ran): ``episodes``, ``steps`` (on rigid ground, a soil preset, a random
 soil), ``fresh`` / ``reuse`` / ``replay``,
-``long_episodes``, ``course_*``, ``ground_*``, ``ground_switches``, ``refused`` (a
+``long_episodes``, ``course_*``, ``ground_*``, ``settings_*``, ``ground_switches``, ``refused`` (a
 world the rover cannot rest on, refused with a clear ``ValueError`` as it must be),
 ``bad_actions_refused``, ``huge_actions`` (finite, out of range: clipped) and
 ``determinism_checks``.
@@ -84,7 +85,7 @@ def run(minutes: float, workers: int, seed: int = 0, progress: bool = False,
 
 def ordered(counts: Counter) -> dict[str, int]:
     """Every count, what ran first (courses and grounds by kind), the failures last."""
-    kinds = sorted(key for key in counts if key.startswith(("course_", "ground_"))
+    kinds = sorted(key for key in counts if key.startswith(("course_", "ground_", "settings_"))
                    and key != "ground_switches")
     return {key: int(counts.get(key, 0)) for key in (*RAN, *kinds, *FAILURES)}
 

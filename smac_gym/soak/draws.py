@@ -3,19 +3,23 @@
 Everything a careful user might hand the env: every preset course and ground, a
 random friction coefficient, random `Soil` parameters inside and at the edges of
 the ranges `Soil` accepts, courses from `Terrain.from_profile` with random rigid
-parts, and actions that are random, extreme or invalid.
+parts, random sensor noise, reward weights and rates, and actions that are
+random, extreme or invalid.
 """
 
 from __future__ import annotations
 
 import itertools
 from collections.abc import Iterator
+from dataclasses import fields
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from smac_gym.rover.ground import GROUND_PRESETS
+from smac_gym.rover.reward import MAX_WEIGHT
+from smac_gym.rover.sensors import MAX_NOISE_SCALE, MAX_NOISE_STD, NoiseModel
 from smac_gym.rover.soil import Soil
 from smac_gym.rover.terrain import FLAT_START_END, PRESETS, Terrain, course_grid
 
@@ -103,6 +107,33 @@ def random_soil(rng: np.random.Generator) -> Soil:
     angle = float(rng.uniform(5.0, 60.0)) if rng.random() < 0.9 else float(
         rng.choice([1e-6, 89.999]))
     return Soil(FUZZED, friction_angle=angle, **values)
+
+
+def draw_settings(rng: np.random.Generator) -> tuple[str, dict[str, Any]]:
+    """(its kind, keyword arguments of ``gym.make``): the defaults, or now and then random
+    sensor noise (a scale and a `NoiseModel`), reward weights and control and physics rates
+    within the ranges the env accepts."""
+    if rng.random() < 0.7:
+        return "default", {}
+    settings: dict[str, Any] = {
+        "sensor_noise": 0.0 if rng.random() < 0.2 else _log_uniform(rng, 1e-3, MAX_NOISE_SCALE),
+        **{name: float(rng.choice([-1.0, 1.0]) * _log_uniform(rng, 1e-3, MAX_WEIGHT))
+           for name in ("progress_weight", "slip_weight", "energy_weight", "success_reward",
+                        "failure_penalty") if rng.random() < 0.5},
+    }
+    if rng.random() < 0.3:
+        settings["noise_model"] = NoiseModel(**{
+            f.name: _log_uniform(rng, 1e-6, 2 * np.pi if f.name.endswith("resolution")
+                                 else MAX_NOISE_STD) for f in fields(NoiseModel)})
+    if rng.random() < 0.3:
+        control_hz = float(rng.choice([5.0, 10.0, 20.0, 40.0, 60.0]))
+        settings |= {"control_hz": control_hz,
+                     "sim_hz": control_hz * int(np.ceil(480.0 / control_hz) + rng.integers(3))}
+    return "random", settings
+
+
+def _log_uniform(rng: np.random.Generator, low: float, high: float) -> float:
+    return float(np.exp(rng.uniform(np.log(low), np.log(high))))
 
 
 def draw_mode(rng: np.random.Generator) -> str:

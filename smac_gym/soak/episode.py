@@ -23,7 +23,7 @@ import smac_gym  # noqa: F401  (registers the environments)
 from smac_gym.policies import SMACPolicy
 from smac_gym.rover.state import SOIL_READINGS
 from smac_gym.rover.terrain import COURSE_X, Terrain
-from smac_gym.rover.world import rigid_profiles
+from smac_gym.rover.world import TRACK_COLUMN_SPACING, rigid_profiles
 from smac_gym.soak import draws
 
 #: Failure thresholds: body speed, m/s; jump in one control step, m; depth below the
@@ -66,7 +66,9 @@ def soak_episode(seed: int) -> EpisodeCounts:
     course, ground = _course(rng, counts), _ground(rng, counts)
     steps = LONG_STEPS if kind == "fresh" and rng.random() < 0.2 else EPISODE_STEPS
     counts["long_episodes"] += steps == LONG_STEPS
-    env = _make(env_id, course, ground, steps, counts)
+    settings_kind, settings = draws.draw_settings(rng)
+    counts[f"settings_{settings_kind}"] += 1
+    env = _make(env_id, course, ground, steps, counts, settings)
     if env is None:
         return counts
     try:
@@ -78,7 +80,7 @@ def soak_episode(seed: int) -> EpisodeCounts:
                 counts["ground_switches"] += 1
                 _drive(env, seed + leg, LEG_STEPS, counts, options)
         else:
-            _replay(env, env_id, course, ground, seed, rng, counts)
+            _replay(env, env_id, course, ground, settings, seed, rng, counts)
     except Exception as error:  # noqa: BLE001  (counted; the soak goes on)
         counts.fail("exceptions", error)
     finally:
@@ -106,10 +108,11 @@ def _refused(error: Exception, counts: EpisodeCounts) -> None:
         counts.fail("exceptions", error)
 
 
-def _make(env_id: str, course: Any, ground: Any, steps: int,
-          counts: EpisodeCounts) -> gym.Env | None:
+def _make(env_id: str, course: Any, ground: Any, steps: int, counts: EpisodeCounts,
+          settings: dict[str, Any]) -> gym.Env | None:
     try:
-        return gym.make(env_id, terrain=course, friction=ground, max_episode_steps=steps)
+        return gym.make(env_id, terrain=course, friction=ground, max_episode_steps=steps,
+                        **settings)
     except Exception as error:  # noqa: BLE001
         _refused(error, counts)
         return None
@@ -185,8 +188,8 @@ def _bad_actions(env: gym.Env, rng: np.random.Generator, counts: EpisodeCounts) 
     return draws.HUGE_ACTION
 
 
-def _replay(env: gym.Env, env_id: str, course: Any, ground: Any, seed: int,
-            rng: np.random.Generator, counts: EpisodeCounts) -> None:
+def _replay(env: gym.Env, env_id: str, course: Any, ground: Any, settings: dict[str, Any],
+            seed: int, rng: np.random.Generator, counts: EpisodeCounts) -> None:
     """Drive ``seed`` four ways (this env, again, after another ground, a fresh env) and
     count runs that differ from the first."""
     mode = draws.draw_mode(rng)
@@ -197,7 +200,7 @@ def _replay(env: gym.Env, env_id: str, course: Any, ground: Any, seed: int,
     _drive(env, seed + 1, 20, counts, {"friction": other})
     runs.append(_drive(env, seed, REPLAY_STEPS, counts, {"terrain": course, "friction": ground},
                        mode=mode))
-    fresh = _make(env_id, course, ground, EPISODE_STEPS, counts)
+    fresh = _make(env_id, course, ground, EPISODE_STEPS, counts, settings)
     if fresh is not None:
         try:
             runs.append(_drive(fresh, seed, REPLAY_STEPS, counts, mode=mode))
@@ -217,11 +220,18 @@ def _lowest_centres(terrain: Terrain, on_soil: bool, radius: float
 
 
 def deep_wheels(centres: NDArray, lowest: dict[str, tuple[NDArray, NDArray]]) -> int:
-    """Wheels whose centre is more than `MAX_DEPTH` below the lowest it can be."""
+    """Wheels whose centre is more than `MAX_DEPTH` below the lowest it can be.
+
+    The heightfield carries the left profile for y > 0 and the right one for y < 0, and
+    between its two middle columns (|y| < `TRACK_COLUMN_SPACING` / 2) it runs from one to
+    the other: a wheel within a column spacing of the middle is held to the lower side's.
+    """
     deep = 0
     for x, y, z in centres:
         if not COURSE_X[0] < x < COURSE_X[1]:
             continue
-        path_x, path_z = lowest["left" if y > 0 else "right"]
-        deep += int(z < np.interp(x, path_x, path_z) - MAX_DEPTH)
+        sides = ("left", "right") if abs(y) < TRACK_COLUMN_SPACING else (
+            ("left",) if y > 0 else ("right",))
+        floor = min(np.interp(x, *lowest[side]) for side in sides)
+        deep += int(z < floor - MAX_DEPTH)
     return deep

@@ -45,7 +45,7 @@ import tempfile
 import threading
 import time
 import zipfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -396,12 +396,10 @@ def run_tasks_ray(tasks: list[Task], args: argparse.Namespace, progress: Progres
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, note)
     todo, pending, results = list(reversed(tasks)), {}, {}
-    with _ray_session(ray, args):
+    with _ray_session(ray, args, signals):
         for signum in (signal.SIGINT, signal.SIGTERM):  # ours again, whatever Ray's start set
             signal.signal(signum, note)
         try:
-            if signals:
-                raise Interrupted(signals[0])
             remote = ray.remote(num_cpus=1, max_retries=0)(_run)
             limit = 2 * max(1, int(ray.cluster_resources().get("CPU", 1)))
             while todo or pending:
@@ -424,11 +422,13 @@ def run_tasks_ray(tasks: list[Task], args: argparse.Namespace, progress: Progres
         finally:
             for ref in pending:
                 ray.cancel(ref, force=True)
+    if signals:  # one that came after the last wait, or while Ray shut down
+        raise Interrupted(signals[0])
     return results
 
 
 @contextlib.contextmanager
-def _ray_session(ray: Any, args: argparse.Namespace) -> Iterator[None]:
+def _ray_session(ray: Any, args: argparse.Namespace, signals: list[int]) -> Iterator[None]:
     """Ray while the block runs: a new local Ray with ``--workers`` CPUs, or the cluster at
     ``--address``; shut down after it, however it ends.
 
@@ -440,9 +440,11 @@ def _ray_session(ray: Any, args: argparse.Namespace) -> Iterator[None]:
     helper thread that lives as long as the session (Ray's processes die with the
     thread that started them: Linux's parent-death signal), with that failure handler
     off (``RAY_DISABLE_FAILURE_SIGNAL_HANDLER``, which the caller sets before importing
-    Ray, inherited by Ray's processes); the
-    main thread stays free to run the caller's signal handlers, which note a signal
-    for the caller to act on once Ray is up.
+    Ray, inherited by Ray's processes).  The main thread stays free to run the caller's
+    signal handlers, which note a signal in ``signals``; the caller acts on it once Ray
+    is up.  A start or a shutdown that a signal has waited on for `RAY_GRACE` seconds
+    (Ray's own time-outs on an unreachable cluster run longer) ends the process there,
+    with the message and status 128 + the signal's number.
     """
     if args.address is None:  # a new Ray, even beside another
         options = {"address": "local", "num_cpus": args.workers, "include_dashboard": False}
@@ -459,8 +461,10 @@ def _ray_session(ray: Any, args: argparse.Namespace) -> Iterator[None]:
         except BaseException as error:  # noqa: BLE001  (raised in the main thread below)
             failed.append(error)
         finally:
-            ray.shutdown()
-            up.set()
+            try:
+                ray.shutdown()
+            finally:
+                up.set()
 
     worker_log = logging.getLogger("ray._private.worker")
     quiet = _Without("SIGTERM handler is not set")  # Ray's note that this is not the main thread
@@ -468,17 +472,37 @@ def _ray_session(ray: Any, args: argparse.Namespace) -> Iterator[None]:
     thread = threading.Thread(target=own, name="ray", daemon=True)
     thread.start()
     try:
-        while not up.wait(0.1):  # short waits: the main thread runs the signal handlers
-            pass
+        _wait_for(lambda: up.is_set() or not thread.is_alive(), signals)
         worker_log.removeFilter(quiet)
+        if signals:
+            raise Interrupted(signals[0])
         if failed:
             raise failed[0]
         yield
     finally:
         finished.set()
-        while thread.is_alive():
-            thread.join(0.1)
+        _wait_for(lambda: not thread.is_alive(), signals)
         worker_log.removeFilter(quiet)
+
+
+#: How long a signal waits for Ray to finish starting or shutting down, s.
+RAY_GRACE = 30.0
+
+
+def _wait_for(done: Callable[[], bool], signals: list[int]) -> None:
+    """Wait in short steps (the main thread runs the signal handlers) until ``done()``; once
+    a signal has waited `RAY_GRACE` seconds, exit with its status."""
+    noted_at = None
+    while not done():
+        time.sleep(0.1)
+        if signals and noted_at is None:
+            noted_at = time.monotonic()
+        if noted_at is not None and time.monotonic() - noted_at > RAY_GRACE:
+            name = signal.Signals(signals[0]).name
+            sys.stderr.write(f"\nevaluate.py: stopped by {name} (Ray did not finish starting "
+                             f"or stopping within {RAY_GRACE:g} s); no results written\n")
+            sys.stderr.flush()
+            os._exit(128 + signals[0])  # Ray's processes die with this one
 
 
 class _Without(logging.Filter):

@@ -36,8 +36,10 @@ Also counted (what ran): ``episodes``, ``steps`` (on rigid ground, a soil preset
 soil), ``fresh`` / ``reuse`` / ``replay``,
 ``long_episodes``, ``course_*``, ``ground_*``, ``settings_*``, ``ground_switches``, ``refused`` (a
 world the rover cannot rest on, refused with a clear ``ValueError`` as it must be),
-``bad_actions_refused``, ``huge_actions`` (finite, out of range: clipped) and
-``determinism_checks``.
+``bad_actions_refused``, ``huge_actions`` (finite, out of range: clipped),
+``determinism_checks`` and ``embedded_*``: steps with a wheel past the soil model's depth
+(`MAX_SINKAGE`, where it stalls), by ground (never on a soil preset so far).
+A note names each episode's first failure of each kind, with its seed.
 """
 
 from __future__ import annotations
@@ -68,8 +70,8 @@ RAN = ("episodes", "steps", "steps_on_rigid", "steps_on_soil_preset", "steps_on_
 def run(minutes: float, workers: int, seed: int = 0, progress: bool = False,
         episode_timeout: float = EPISODE_TIMEOUT) -> dict[str, Any]:
     """Soak for ``minutes`` over ``workers`` processes: the summed counts, the seeds that
-    killed or hung a worker (``died_on``, ``hung_on``) and a line on each failure that
-    raised (``notes``).
+    killed or hung a worker (``died_on``, ``hung_on``) and the notes on failures
+    (``notes``).
 
     With ``progress``, a bar of the elapsed time on stderr.
     """
@@ -85,8 +87,8 @@ def run(minutes: float, workers: int, seed: int = 0, progress: bool = False,
 
 def ordered(counts: Counter) -> dict[str, int]:
     """Every count, what ran first (courses and grounds by kind), the failures last."""
-    kinds = sorted(key for key in counts if key.startswith(("course_", "ground_", "settings_"))
-                   and key != "ground_switches")
+    kinds = sorted(key for key in counts if key != "ground_switches" and key.startswith(
+        ("course_", "ground_", "settings_", "embedded_")))
     return {key: int(counts.get(key, 0)) for key in (*RAN, *kinds, *FAILURES)}
 
 

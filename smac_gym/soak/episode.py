@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 
 import smac_gym  # noqa: F401  (registers the environments)
 from smac_gym.policies import SMACPolicy
+from smac_gym.rover.soil import MAX_SINKAGE
 from smac_gym.rover.state import SOIL_READINGS
 from smac_gym.rover.terrain import COURSE_X, Terrain
 from smac_gym.rover.world import TRACK_COLUMN_SPACING, rigid_profiles
@@ -44,22 +45,35 @@ REFUSAL = "does not come to rest"
 
 
 class EpisodeCounts(Counter):
-    """An episode's counts, and a line on each failure that raised (``notes``)."""
+    """An episode's counts, and a line on its failures (``notes``: the first of each kind)."""
 
     def __init__(self, seed: int) -> None:
         super().__init__(episodes=1)
         self.seed = seed
         self.notes: list[str] = []
 
-    def fail(self, key: str, error: BaseException) -> None:
-        self[key] += 1
-        self.notes.append(f"seed {self.seed}: {key}: {type(error).__name__}: {error}"[:300])
+    def fail(self, key: str, error: BaseException | str, count: int = 1) -> None:
+        """Count ``count`` failures of kind ``key``, noting the first with ``error``."""
+        if count <= 0:
+            return
+        if not self[key]:
+            what = error if isinstance(error, str) else f"{type(error).__name__}: {error}"
+            self.notes.append(f"seed {self.seed}: {key}: {what}"[:300])
+        self[key] += count
 
 
 def soak_episode(seed: int) -> EpisodeCounts:
     """One soak episode drawn from ``seed``; its counts."""
-    rng = np.random.default_rng(seed)
     counts = EpisodeCounts(seed)
+    try:
+        _episode(seed, counts)
+    except Exception as error:  # noqa: BLE001  (counted; the soak goes on)
+        counts.fail("exceptions", error)
+    return counts
+
+
+def _episode(seed: int, counts: EpisodeCounts) -> None:
+    rng = np.random.default_rng(seed)
     env_id = draws.draw_env_id(rng)
     kind = str(rng.choice(["fresh", "reuse", "replay"], p=[0.7, 0.2, 0.1]))
     counts[kind] += 1
@@ -70,7 +84,7 @@ def soak_episode(seed: int) -> EpisodeCounts:
     counts[f"settings_{settings_kind}"] += 1
     env = _make(env_id, course, ground, steps, counts, settings)
     if env is None:
-        return counts
+        return
     try:
         if kind == "fresh":
             _drive(env, seed, steps, counts)
@@ -81,11 +95,8 @@ def soak_episode(seed: int) -> EpisodeCounts:
                 _drive(env, seed + leg, LEG_STEPS, counts, options)
         else:
             _replay(env, env_id, course, ground, settings, seed, rng, counts)
-    except Exception as error:  # noqa: BLE001  (counted; the soak goes on)
-        counts.fail("exceptions", error)
     finally:
         env.close()
-    return counts
 
 
 def _course(rng: np.random.Generator, counts: EpisodeCounts) -> str | Terrain:
@@ -119,21 +130,24 @@ def _make(env_id: str, course: Any, ground: Any, steps: int, counts: EpisodeCoun
 
 
 def _drive(env: gym.Env, seed: int, steps: int, counts: EpisodeCounts,
-           options: dict[str, Any] | None = None, mode: str | None = None) -> str:
+           options: dict[str, Any] | None = None, mode: str | None = None) -> str | None:
     """Reset (with ``options``) and drive up to ``steps`` steps, checking each; a digest of
-    the observations and rewards (a refused reset is counted, then reset without options).
+    the observations and rewards, or None where the reset with ``options`` was refused
+    (counted; the env is then reset without them and driven all the same).
 
     The actions, and a bad action now and then, are drawn from ``seed``.
     """
     rng = np.random.default_rng([seed, 1])
+    refused = False
     try:
         obs, info = env.reset(seed=seed, options=options)
     except Exception as error:  # noqa: BLE001
         _refused(error, counts)
+        refused = True
         obs, info = env.reset(seed=seed)  # the env keeps its world: it must still work
     digest = hashlib.sha256(obs.tobytes())
-    counts["non_finite"] += int(not (np.isfinite(obs).all() and all(
-        np.isfinite(info[key]).all() for key in RESET_ARRAYS)))
+    counts.fail("non_finite", "after reset", int(not (np.isfinite(obs).all() and all(
+        np.isfinite(info[key]).all() for key in RESET_ARRAYS))))
     smac = SMACPolicy(env)
     rover = env.unwrapped
     lowest = _lowest_centres(rover.terrain, rover.ground.soil is not None,
@@ -144,12 +158,14 @@ def _drive(env: gym.Env, seed: int, steps: int, counts: EpisodeCounts,
     soil = rover.ground.soil
     on = "steps_on_rigid" if soil is None else (
         "steps_on_fuzzed_soil" if soil.name == draws.FUZZED else "steps_on_soil_preset")
+    embedded = MAX_SINKAGE * rover.geometry.wheel_radius
     for step, action in enumerate(draws.actions(mode, rng)):
         if step == bad_at:
             action = _bad_actions(env, rng, counts)
         try:
             smac_action, _ = smac.predict(obs, episode_start=step == 0)
-            counts["smac_failures"] += int(not np.isfinite(smac_action).all())
+            counts.fail("smac_failures", f"step {step}: a non-finite action",
+                        int(not np.isfinite(smac_action).all()))
         except Exception as error:  # noqa: BLE001
             counts.fail("smac_failures", error)
         obs, reward, terminated, truncated, info = env.step(action.astype(np.float32))
@@ -160,15 +176,19 @@ def _drive(env: gym.Env, seed: int, steps: int, counts: EpisodeCounts,
         finite = np.isfinite(obs).all() and math.isfinite(reward) and all(
             np.isfinite(info[key]).all() for key in INFO_ARRAYS) and all(
             math.isfinite(term) for term in info["reward_terms"].values())
-        counts["non_finite"] += int(not finite)
+        at = f"step {step}"
+        counts.fail("non_finite", at, int(not finite))
         jump = float(np.linalg.norm(info["base_position"] - before))
-        counts["explosions"] += int(jump > MAX_JUMP or jump / rover.dt > MAX_SPEED)
+        counts.fail("explosions", f"{at}: {jump:.3g} m", int(jump > MAX_JUMP
+                                                             or jump / rover.dt > MAX_SPEED))
         before = info["base_position"]
         if finite:
-            counts["deep_wheels"] += deep_wheels(info["wheel_centres"], lowest)
+            counts.fail("deep_wheels", at, deep_wheels(info["wheel_centres"], lowest))
+            # a wheel past the soil model's depth (it stalls): the presets never should
+            counts[f"embedded_{on}"] += int(info["sinkage"].max() > embedded)
         if terminated or truncated or step + 1 >= steps:
             break
-    return digest.hexdigest()
+    return None if refused else digest.hexdigest()
 
 
 def _bad_actions(env: gym.Env, rng: np.random.Generator, counts: EpisodeCounts) -> NDArray:
@@ -206,8 +226,10 @@ def _replay(env: gym.Env, env_id: str, course: Any, ground: Any, settings: dict[
             runs.append(_drive(fresh, seed, REPLAY_STEPS, counts, mode=mode))
         finally:
             fresh.close()
+    runs = [run for run in runs if run is not None]  # a refused reset drove another world
     counts["determinism_checks"] += len(runs)
-    counts["nondeterministic"] += sum(run != first for run in runs)
+    counts.fail("nondeterministic", f"{len(runs)} replays of {mode} actions",
+                sum(run != first for run in runs))
 
 
 def _lowest_centres(terrain: Terrain, on_soil: bool, radius: float

@@ -260,6 +260,8 @@ class RoverEnv(gym.Env):
         Every option is checked before anything changes: a bad one raises and
         leaves the env as it was.  A ground the rover cannot come to rest on
         raises too, after the world is rebuilt on the ground before: reset again.
+        So does a course whose start area (rigid or soil) it cannot rest on: the
+        env keeps its course (and a new ground, if one was asked for).
         """
         self._check_open()
         options = options or {}
@@ -272,9 +274,14 @@ class RoverEnv(gym.Env):
             self._state = None  # the world is rebuilt either way: a reset must follow
             self.sim.set_ground(ground)
         super().reset(seed=seed)
+        before = self._terrain_spec
         if spec is not None:
             self._terrain_spec = spec
-        self._load_course()
+        try:
+            self._load_course()
+        except ValueError:  # a start the rover cannot rest on: the course before is back
+            self._terrain_spec, self._state = before, None
+            raise
         start_soil = self.sim.reset(x_offset=self.np_random.uniform(-START_X_SPREAD,
                                                                     START_X_SPREAD))
         self._state = self.sim.state(start_soil)

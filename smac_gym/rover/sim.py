@@ -23,7 +23,7 @@ from smac_gym.rover.ground import Ground
 from smac_gym.rover.soil_coupling import SoilAverages, apply_soil_forces
 from smac_gym.rover.soil_track import SoilTracks
 from smac_gym.rover.state import GRAVITY, RoverState, SoilReadings, StepResult
-from smac_gym.rover.terrain import Terrain
+from smac_gym.rover.terrain import FLAT_START_END, Terrain
 from smac_gym.rover.world import create_terrain, load_rover, replace_terrain
 
 with quiet(2):  # PyBullet prints its build time on stderr when imported
@@ -48,6 +48,13 @@ def _pitch(q: tuple[float, float, float, float]) -> float:
     x, y, z, w = q
     forward = (1 - 2 * (y * y + z * z), 2 * (x * y + z * w), 2 * (x * z - y * w))
     return math.atan2(-forward[2], math.hypot(forward[0], forward[1]))
+
+
+def _start_area(terrain: Terrain) -> bytes:
+    """What of a course the settled start state depends on beyond its flat start area's
+    height (z = 0 on every course): where that area is rigid, on either side."""
+    where = terrain.x <= FLAT_START_END
+    return terrain.rigid_left[where].tobytes() + terrain.rigid_right[where].tobytes()
 
 
 class RoverSim:
@@ -118,6 +125,7 @@ class RoverSim:
         if self.soil is not None:
             self.soil.reset()
         self._start_state = self.client.saveState()
+        self._settled_on = terrain  # the course the start state settled on
 
     def _check_settled(self, ground: Ground) -> None:
         """Refuse a start that did not settle (a ground the model cannot carry the rover on).
@@ -148,7 +156,19 @@ class RoverSim:
 
     # ---------------------------------------------------------- changing it
     def set_terrain(self, terrain: Terrain) -> None:
-        """Write a new course into the heightfield, in place (the rover is untouched)."""
+        """Put a new course in the world.
+
+        Its heightfield is written in place and the rover is untouched, unless on soil
+        its start area is rigid where the settled course's is soil, or the other way
+        round: the start state then settles anew, as `set_ground` does.
+
+        Raises:
+            ValueError: the rover does not come to rest on the new start; the world
+                before is rebuilt.
+        """
+        if self.ground.soil is not None and _start_area(terrain) != _start_area(self._settled_on):
+            self._rebuild(terrain, self.ground)
+            return
         replace_terrain(self.client, self._terrain_shape, terrain, self.ground.soil is not None)
         self._course(terrain)
 
@@ -164,15 +184,22 @@ class RoverSim:
             ValueError: the rover does not come to rest on ``ground``; the world on the
                 ground before is rebuilt.
         """
-        if ground == self.ground:
-            return
-        before = self.ground
+        if ground != self.ground:
+            self._rebuild(self.terrain, ground)
+
+    def _rebuild(self, terrain: Terrain, ground: Ground) -> None:
+        """The world from scratch on ``terrain`` and ``ground``; if the rover does not come
+        to rest there, the world before is rebuilt (its start settled before, so it settles
+        again, bit for bit) and the `ValueError` raised."""
+        settled_on, before, course = self._settled_on, self.ground, self.terrain
         self.client.resetSimulation()
         try:
-            self._build(self.terrain, ground)
-        except ValueError:  # a ground the rover cannot rest on: the world it had, again
+            self._build(terrain, ground)
+        except ValueError:
             self.client.resetSimulation()
-            self._build(self.terrain, before)
+            self._build(settled_on, before)
+            if course is not settled_on:
+                self.set_terrain(course)  # the same start area: written in place
             raise
 
     # ---------------------------------------------------------------- running

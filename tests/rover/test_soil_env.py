@@ -228,3 +228,37 @@ def test_after_a_first_reset_refused_the_env_resets_and_steps(make_env):
     env.reset(seed=0)
     observation, *_ = env.step(np.zeros(6, np.float32))
     assert np.isfinite(observation).all()
+
+
+def _rigid_start():
+    """A flat course whose start area (and everything else) is a rigid board on the soil."""
+    x = course_grid()
+    return Terrain.from_profile(x, np.zeros_like(x), rigid=np.ones_like(x, dtype=bool))
+
+
+def test_a_course_with_a_rigid_start_settles_the_rover_anew(make_env):
+    """The start state settled on one course was restored on any other: a start on sand
+    restored on a rigid start left the wheels sunk into the rigid surface."""
+    env = make_env(terrain="flat", friction="sand")
+    _, info = env.reset(seed=0)
+    radius = env.unwrapped.geometry.wheel_radius
+    assert info["wheel_centres"][:, 2].max() < radius - 0.005  # sunk into the sand
+    _, info = env.reset(seed=0, options={"terrain": _rigid_start()})
+    np.testing.assert_allclose(info["wheel_centres"][:, 2], radius, atol=2e-3)  # on the board
+    assert np.all(info["sinkage"] == 0.0)
+
+
+def test_a_start_the_rover_cannot_rest_on_is_refused_and_the_env_keeps_its_course(make_env):
+    """A stiff clay carries the rover on a rigid start but throws it on its own soil: a
+    reset onto a soil start was refused, then the world before could not be rebuilt and
+    the next reset raised PyBullet's "Couldn't restore state"."""
+    clay = Soil("stiff", n=1.1, k_c=0.99e3, k_phi=1528.43e3, cohesion=1e5,
+                friction_angle=28.0, shear_modulus=0.01)
+    board = _rigid_start()
+    env = make_env(terrain=board, friction=clay)
+    first, _ = env.reset(seed=0)
+    with pytest.raises(ValueError, match="does not come to rest"):
+        env.reset(seed=0, options={"terrain": "flat"})
+    again, _ = env.reset(seed=0)
+    assert env.unwrapped.terrain is board
+    np.testing.assert_array_equal(first, again)

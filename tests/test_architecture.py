@@ -137,7 +137,8 @@ def test_the_core_runs_without_torch_sb3_and_yaml():
         import gymnasium as gym
         import smac_gym
         names = [m.name for m in pkgutil.walk_packages(smac_gym.__path__, "smac_gym.")
-                 if not m.name.startswith("smac_gym.rl")]
+                 if not m.name.startswith("smac_gym.rl")
+                 and not m.name.endswith(".__main__")]  # a __main__ runs when imported
         for name in names:
             importlib.import_module(name)
         from smac_gym.evaluation import evaluate

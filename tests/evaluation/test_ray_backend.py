@@ -80,7 +80,15 @@ def _processes_with(tag: str) -> set[int]:
 
 
 @pytest.mark.skipif(not Path("/proc").is_dir(), reason="reads the process table in /proc")
-@pytest.mark.parametrize("delay", [0.5, 3.0, 4.5, 6.0])
+def _catches_sigterm(pid: int) -> bool:
+    """Whether process ``pid`` has a handler for SIGTERM (its SigCgt mask in /proc)."""
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("SigCgt:"):
+            return bool(int(line.split()[1], 16) >> (signal.SIGTERM - 1) & 1)
+    return False
+
+
+@pytest.mark.parametrize("delay", [0.0, 2.5, 4.0, 5.5])
 def test_sigterm_while_ray_starts_exits_143_and_leaves_no_process(tmp_path, delay):
     """From the first second: exit status 143, the message, no process of Ray's left behind
     (Ray's own start-up handlers exited with 15 or 134 and orphaned its agents)."""
@@ -90,6 +98,9 @@ def test_sigterm_while_ray_starts_exits_143_and_leaves_no_process(tmp_path, dela
          "--terrains", "hill", "--frictions", "high", "--episodes", "2", "--workers", "1",
          "--out", str(tmp_path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
         env={**os.environ, "MPLBACKEND": "Agg", **dict([tag.split("=")])})
+    deadline = time.time() + 60
+    while not _catches_sigterm(process.pid) and time.time() < deadline:
+        time.sleep(0.01)  # the interpreter starting: SIGTERM's default action still holds
     time.sleep(delay)  # importing, Ray starting its processes, its first worker starting
     process.send_signal(signal.SIGTERM)
     _, stderr = process.communicate(timeout=120)

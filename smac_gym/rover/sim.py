@@ -20,8 +20,9 @@ from smac_gym.rover.console import quiet
 from smac_gym.rover.contact_truth import ContactTruth
 from smac_gym.rover.geometry import WHEEL_ORDER, RoverGeometry
 from smac_gym.rover.ground import Ground
+from smac_gym.rover.soil import Soil
 from smac_gym.rover.soil_coupling import SoilAverages, apply_soil_forces
-from smac_gym.rover.soil_track import SoilTracks
+from smac_gym.rover.soil_track import SoilTracks, explicit_rates
 from smac_gym.rover.state import GRAVITY, RoverState, SoilReadings, StepResult
 from smac_gym.rover.terrain import FLAT_START_END, Terrain
 from smac_gym.rover.world import create_terrain, load_rover, replace_terrain
@@ -114,6 +115,8 @@ class RoverSim:
         self.client.changeDynamics(self.terrain_id, -1, lateralFriction=ground.friction)
         self.model = load_rover(self.client, self.geometry, self.sim_dt)
         self.rover_id = self.model.body
+        if ground.soil is not None:
+            self._check_soil(ground.soil)
         self._state_links = self.model.wheel_links + self.model.carrier_links  # one look-up
         self._gain = self.geometry.drive_speed_gain
         self._torque_limit = self.geometry.max_wheel_torque
@@ -126,6 +129,33 @@ class RoverSim:
             self.soil.reset()
         self._start_state = self.client.saveState()
         self._settled_on = terrain  # the course the start state settled on
+
+    def _check_soil(self, soil: Soil) -> None:
+        """Refuse a soil whose forces the explicit soil contact cannot integrate at this rate.
+
+        Its damping and its shear's rest ramp (`explicit_rates`) must stay below
+        2·mass / Δt for a wheel's share of the rover: past it they chatter and throw
+        the rover (a damping of 10¹⁵, φ = 89.999°), and may do so only once the
+        wheels meet the soil (a course starting on a rigid board).
+
+        Raises:
+            ValueError: naming the soil, the rates, the limit and the rate that would hold it.
+        """
+        client, body = self.client, self.rover_id
+        mass = sum(client.getDynamicsInfo(body, link)[0]
+                   for link in range(-1, client.getNumJoints(body))) / len(WHEEL_ORDER)
+        limit = 2.0 * mass / self.sim_dt
+        rates = explicit_rates(soil, self.geometry.wheel_radius, self.geometry.wheel_width,
+                               mass * GRAVITY)
+        if max(rates) > limit:
+            raise ValueError(
+                f"soil {soil.name!r} is too stiff for the explicit soil contact at sim_hz "
+                f"{1 / self.sim_dt:g}: its damping ({soil.damping:g} Pa·s/m) changes a wheel's "
+                f"force at {rates[0]:.3g} N·s/m and its shear strength (cohesion "
+                f"{soil.cohesion:g} Pa, friction angle {soil.friction_angle:g}°) at "
+                f"{rates[1]:.3g} N·s/m near rest, against the {limit:.3g} N·s/m (2·mass/Δt for "
+                f"a wheel's share of the rover, {mass:.3g} kg) below which they stay stable: "
+                f"lower them, or raise sim_hz to at least {max(rates) / (2.0 * mass):.0f}")
 
     def _check_settled(self, ground: Ground) -> None:
         """Refuse a start that did not settle (a ground the model cannot carry the rover on).

@@ -74,6 +74,20 @@ def _soil_surface(z: NDArray[np.float64], rigid: NDArray[np.bool_]) -> NDArray[n
     return np.interp(index, index[soil], z[soil])
 
 
+def explicit_rates(soil: Soil, radius: float, width: float, load: float) -> tuple[float, float]:
+    """The rates at which the soil's forces change with a wheel's speed, N·s/m, at their
+    largest: (the damping's, on the whole front arc; the shear's rest ramp, about twice the
+    arc's shear strength under ``load`` N over `REST_SPEED`).
+
+    Integrated explicitly, each is stable below 2·mass / time step for the mass it acts on
+    (`RoverSim` refuses a soil past that).
+    """
+    arc = width * radius * 0.5 * math.pi  # the front quarter of the rim, m²
+    damping = soil.damping * arc
+    strength = soil.cohesion * arc + load * math.tan(math.radians(soil.friction_angle))
+    return damping, 2.0 * strength / REST_SPEED
+
+
 class SoilTracks:
     """The soil of a course under the wheels of both sides, with their ruts.
 

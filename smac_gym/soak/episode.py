@@ -40,8 +40,9 @@ INFO_ARRAYS = ("slip_velocity", "slip_ratio", "wheel_speed", "wheel_torque", "wh
                *SOIL_READINGS, "energy", "progress", "distance_travelled")
 #: ... and after reset.
 RESET_ARRAYS = ("base_position", "wheel_centres", "sinkage")
-#: What a world the rover cannot rest on raises (`RoverSim`): a refusal, not a failure.
-REFUSAL = "does not come to rest"
+#: What a world the rover cannot rest on, or a soil too stiff for the contact's rate, raises
+#: (`RoverSim`): a refusal, not a failure.
+REFUSALS = ("does not come to rest", "too stiff for the explicit soil contact")
 
 
 class EpisodeCounts(Counter):
@@ -113,7 +114,7 @@ def _ground(rng: np.random.Generator, counts: EpisodeCounts) -> Any:
 
 def _refused(error: Exception, counts: EpisodeCounts) -> None:
     """A world the rover cannot rest on is refused (counted); anything else is a failure."""
-    if isinstance(error, ValueError) and REFUSAL in str(error):
+    if isinstance(error, ValueError) and any(text in str(error) for text in REFUSALS):
         counts["refused"] += 1
     else:
         counts.fail("exceptions", error)

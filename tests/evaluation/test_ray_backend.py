@@ -88,7 +88,8 @@ def _catches_sigterm(pid: int) -> bool:
     return False
 
 
-@pytest.mark.parametrize("delay", [0.0, 2.5, 4.0, 5.5])
+@pytest.mark.parametrize("delay", [0.0, pytest.param(2.5, marks=pytest.mark.slow), 4.0,
+                                   pytest.param(5.5, marks=pytest.mark.slow)])
 def test_sigterm_while_ray_starts_exits_143_and_leaves_no_process(tmp_path, delay):
     """From the first second: exit status 143, the message, no process of Ray's left behind
     (Ray's own start-up handlers exited with 15 or 134 and orphaned its agents)."""

@@ -181,18 +181,26 @@ def test_a_deep_dip_in_the_soil_leaves_the_rigid_surfaces_where_they_are(make_en
         assert hit[3][2] == pytest.approx(expected, abs=2e-3), px
 
 
+#: A soil too soft to carry the rover: still sinking after the settling second.
+SOFT = Soil("soft", n=1.1, k_c=0.0, k_phi=1e4, cohesion=1040.0, friction_angle=28.0,
+            shear_modulus=0.01)
+
+
 def test_a_soil_the_rover_cannot_rest_on_is_refused_not_started(make_env):
     """A stiff clay (cohesion 100 kPa) threw the settling rover 0.27 m: the episode
-    then ended at its first step.  Such a world is an error, and a reset onto it keeps the
-    world the env had."""
+    then ended at its first step.  Such a world is an error (here the contact's rates say so
+    first), so is a soil the rover still sinks into, and a reset onto either keeps the world
+    the env had."""
     clay = Soil("stiff", n=1.1, k_c=0.99e3, k_phi=1528.43e3, cohesion=1e5,
                 friction_angle=28.0, shear_modulus=0.01)
-    with pytest.raises(ValueError, match="does not come to rest"):
+    with pytest.raises(ValueError, match="too stiff for the explicit soil contact"):
         gym.make(ENV_ID, friction=clay)
+    with pytest.raises(ValueError, match="does not come to rest"):
+        gym.make(ENV_ID, friction=SOFT)
     env = make_env(friction="sand")
     first, _ = env.reset(seed=0)
     with pytest.raises(ValueError, match="does not come to rest"):
-        env.reset(seed=0, options={"friction": clay})
+        env.reset(seed=0, options={"friction": SOFT})
     again, info = env.reset(seed=0)
     assert info["ground"] == "sand"
     np.testing.assert_array_equal(first, again)
@@ -220,11 +228,9 @@ def test_a_wheel_buried_past_the_models_depth_stalls_and_the_bed_is_no_road(make
 def test_after_a_first_reset_refused_the_env_resets_and_steps(make_env):
     """Gymnasium's passive checker, left without the first reset's data when it raised,
     made the first step raise TypeError."""
-    clay = Soil("stiff", n=1.1, k_c=0.99e3, k_phi=1528.43e3, cohesion=1e5,
-                friction_angle=28.0, shear_modulus=0.01)
     env = make_env(terrain="flat")
     with pytest.raises(ValueError, match="does not come to rest"):
-        env.reset(seed=0, options={"friction": clay})
+        env.reset(seed=0, options={"friction": SOFT})
     env.reset(seed=0)
     observation, *_ = env.step(np.zeros(6, np.float32))
     assert np.isfinite(observation).all()
@@ -249,16 +255,27 @@ def test_a_course_with_a_rigid_start_settles_the_rover_anew(make_env):
 
 
 def test_a_start_the_rover_cannot_rest_on_is_refused_and_the_env_keeps_its_course(make_env):
-    """A stiff clay carries the rover on a rigid start but throws it on its own soil: a
-    reset onto a soil start was refused, then the world before could not be rebuilt and
-    the next reset raised PyBullet's "Couldn't restore state"."""
-    clay = Soil("stiff", n=1.1, k_c=0.99e3, k_phi=1528.43e3, cohesion=1e5,
-                friction_angle=28.0, shear_modulus=0.01)
+    """A soft soil's rover rests on a rigid start but sinks into its own soil: a reset onto
+    a soil start was refused, then the world before could not be rebuilt and the next reset
+    raised PyBullet's "Couldn't restore state"."""
     board = _rigid_start()
-    env = make_env(terrain=board, friction=clay)
+    env = make_env(terrain=board, friction=SOFT)
     first, _ = env.reset(seed=0)
     with pytest.raises(ValueError, match="does not come to rest"):
         env.reset(seed=0, options={"terrain": "flat"})
     again, _ = env.reset(seed=0)
     assert env.unwrapped.terrain is board
     np.testing.assert_array_equal(first, again)
+
+
+@pytest.mark.parametrize("values", [
+    {"damping": 1e15},  # the edge Soil accepts
+    {"friction_angle": 89.999, "k_phi": 9.8e7},
+])
+def test_a_soil_too_stiff_for_the_contacts_rate_is_refused_even_on_a_rigid_start(values):
+    """Found by the soak: on a course starting on a rigid board the rover settled, then threw
+    itself once its wheels met the soil (a body jump over 0.5 m in one step)."""
+    soil = Soil("fuzzed", **{**dict(n=1.1, k_c=0.99e3, k_phi=1528.43e3, cohesion=1040.0,
+                                    friction_angle=28.0, shear_modulus=0.01), **values})
+    with pytest.raises(ValueError, match="too stiff for the explicit soil contact.*sim_hz"):
+        gym.make(ENV_ID, terrain=_rigid_start(), friction=soil)

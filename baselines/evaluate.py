@@ -51,10 +51,15 @@ from pathlib import Path
 from typing import Any
 
 
+def _say_stopped(signum: int, outcome: str) -> None:
+    """The one line a signal's stop prints on stderr."""
+    sys.stderr.write(f"\nevaluate.py: stopped by {signal.Signals(signum).name}; {outcome}\n")
+    sys.stderr.flush()
+
+
 def _stop_while_importing(signum: int, frame: Any) -> None:
     """SIGINT or SIGTERM before `main` takes over: nothing has started, so stop now, saying so."""
-    sys.stderr.write(f"\nevaluate.py: stopped by {signal.Signals(signum).name}; "
-                     "no results written\n")
+    _say_stopped(signum, "no results written")
     raise SystemExit(128 + signum)
 
 
@@ -498,10 +503,8 @@ def _wait_for(done: Callable[[], bool], signals: list[int]) -> None:
         if signals and noted_at is None:
             noted_at = time.monotonic()
         if noted_at is not None and time.monotonic() - noted_at > RAY_GRACE:
-            name = signal.Signals(signals[0]).name
-            sys.stderr.write(f"\nevaluate.py: stopped by {name} (Ray did not finish starting "
-                             f"or stopping within {RAY_GRACE:g} s); no results written\n")
-            sys.stderr.flush()
+            _say_stopped(signals[0], f"Ray did not finish starting or stopping within "
+                         f"{RAY_GRACE:g} s; no results written")
             os._exit(128 + signals[0])  # Ray's processes die with this one
 
 
@@ -574,7 +577,7 @@ def main(argv: list[str] | None = None) -> None:
         rows, run, figures = finish(args, argv, jobs, tasks, results, started)
     except Interrupted as interrupted:
         done = f"the results are in {args.out}" if interrupted.written else "no results written"
-        print(f"\nevaluate.py: stopped by {interrupted}; {done}", file=sys.stderr)
+        _say_stopped(interrupted.signum, done)
         raise SystemExit(128 + interrupted.signum) from None
     except TaskFailed as failed:
         print(f"\nevaluate.py: a task failed ({failed}); no results written", file=sys.stderr)

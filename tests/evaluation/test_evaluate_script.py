@@ -99,7 +99,9 @@ def test_a_signal_stops_the_workers_and_exits_without_a_traceback(tmp_path, sign
     _, stderr = process.communicate(timeout=30)
     assert process.returncode == 128 + signum, stderr
     assert "Traceback" not in stderr and "stopped by" in stderr
-    time.sleep(0.5)
+    deadline = time.monotonic() + 10  # terminated workers take a moment on a loaded machine
+    while [pid for pid in workers if alive(pid)] and time.monotonic() < deadline:
+        time.sleep(0.2)
     assert not [pid for pid in workers if alive(pid)], "workers left behind"
     assert not (tmp_path / "summary.md").exists()
 

@@ -478,7 +478,7 @@ def _ray_session(ray: Any, args: argparse.Namespace, signals: list[int]) -> Iter
     thread.start()
     try:
         _wait_for(lambda: up.is_set() or not thread.is_alive(), signals)
-        worker_log.removeFilter(quiet)
+        worker_log.removeFilter(quiet)  # Ray's start is over (a no-op when removed again)
         if signals:
             raise Interrupted(signals[0])
         if failed:

@@ -12,6 +12,7 @@ import pytest
 
 from smac_gym import soak
 from smac_gym.policies import SMACPolicy
+from smac_gym.rover.world import SOIL_DEPTH
 from smac_gym.soak import draws, episode, workers
 
 
@@ -30,7 +31,7 @@ def test_on_soil_the_lowest_centre_is_the_bed_under_the_soil():
     on_rigid = episode._lowest_centres(terrain, False, 0.08)["left"][1]
     on_soil = episode._lowest_centres(terrain, True, 0.08)["left"][1]
     np.testing.assert_allclose(on_rigid, 0.08)
-    np.testing.assert_allclose(on_soil, 0.08 - 0.2)  # SOIL_DEPTH
+    np.testing.assert_allclose(on_soil, 0.08 - SOIL_DEPTH)
 
 
 def test_smac_raising_is_counted_and_the_soak_goes_on(monkeypatch):
@@ -59,7 +60,7 @@ def test_an_accepted_bad_action_is_counted(monkeypatch):
     assert "nan action accepted" in counts.notes[0]
 
 
-def test_the_draws_cover_soils_profiles_and_every_kind():
+def test_the_draws_cover_preset_and_profile_courses_and_every_kind_of_ground():
     kinds = Counter()
     for seed in range(200):
         rng = np.random.default_rng(seed)

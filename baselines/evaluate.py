@@ -3,6 +3,7 @@
     python baselines/evaluate.py                      # the paper's suite, all policies
     python baselines/evaluate.py --terrains step hill --frictions high --episodes 10
     python baselines/evaluate.py --policies uniform smac oracle ppo --frictions high --episodes 10
+    python baselines/evaluate.py --courses paper random:high     # the suite and random courses
 
 By default it runs the paper's suite (step, hill and smooth_step at high
 friction; step, hill and rocks on sand) for uniform speed, SMAC and its
@@ -132,6 +133,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--frictions", nargs="+",
                         help=f"grounds, from: {', '.join(GROUND_PRESETS)}, or a friction "
                              "coefficient μ (0.5)")
+    parser.add_argument("--courses", nargs="+", metavar="TERRAIN:FRICTION",
+                        help="courses as pairs, e.g. random:high, or 'paper' for the paper's "
+                             "suite (instead of --terrains and --frictions)")
     parser.add_argument("--episodes", type=int, default=4,
                         help="seeds per policy and course (the committed tables: 12)")
     parser.add_argument("--seed", type=int, default=0, help="first seed")
@@ -158,6 +162,20 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
             ground_spec(name)
         except (ValueError, TypeError) as error:
             parser.error(f"--frictions: {error}")
+    if args.courses is not None:
+        if args.terrains is not None or args.frictions is not None:
+            parser.error("--courses replaces --terrains and --frictions: give one or the other")
+        for course in args.courses:
+            terrain, _, friction = course.partition(":")
+            if course == "paper":
+                continue
+            if terrain not in PRESETS or not friction:
+                parser.error(f"--courses: {course!r} is not 'paper' or TERRAIN:FRICTION with a "
+                             f"terrain from: {', '.join(PRESETS)}")
+            try:
+                ground_spec(friction)
+            except (ValueError, TypeError) as error:
+                parser.error(f"--courses {course}: {error}")
     if args.episodes < 1 or args.workers < 1 or args.batch < 1:
         parser.error("--episodes, --workers and --batch must be at least 1")
     if args.address is not None and args.backend != "ray":
@@ -206,6 +224,14 @@ def model_folder(args: argparse.Namespace, policy: str, rover: str) -> Path:
 
 def courses(args: argparse.Namespace) -> list[tuple[str, str]]:
     """The (terrain, friction) pairs to run."""
+    if args.courses is not None:
+        pairs: list[tuple[str, str]] = []
+        for course in args.courses:
+            terrain, _, friction = course.partition(":")
+            for pair in PAPER_SUITE if course == "paper" else [(terrain, friction)]:
+                if pair not in pairs:
+                    pairs.append(pair)
+        return pairs
     if args.terrains is None and args.frictions is None:
         return list(PAPER_SUITE)
     terrains = args.terrains or ["step", "hill", "smooth_step"]

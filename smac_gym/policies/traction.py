@@ -5,7 +5,10 @@ the suspension angles (their rates by differences between ticks) and the wheel
 encoders' speeds; `smac_gym.traction.estimator` turns them into each wheel's
 contact angle, low-passed (`SMOOTHING`), and `smac_gym.traction.controller`
 into wheel speeds that let the wheels of each side move as the rigid
-suspension allows at the nominal speed.  `ContactAngleOraclePolicy` runs the
+suspension allows at the nominal speed.  Readings that cannot be true (the
+estimator's rules) never reach the estimate or the low-pass: the controller
+then uses the last good pitch and suspension angles, and the next good angles
+are differenced over the ticks since the last.  `ContactAngleOraclePolicy` runs the
 same controller on the env's true contact angles (`RoverEnv.ground_truth`),
 pitch and suspension angles: the approach's upper bound.
 """
@@ -26,15 +29,23 @@ from smac_gym.policies.base import (
     single_observation,
     starts_episode,
 )
+from smac_gym.policies.classical import MAX_ROLL_FACTOR
 from smac_gym.rover.geometry import SIDES, WHEEL_ORDER, side_wheels
 from smac_gym.rover.kinematics import PlanarKinematics
 from smac_gym.traction.controller import side_wheel_speeds
-from smac_gym.traction.estimator import ContactAngleEstimator
+from smac_gym.traction.estimator import (
+    MAX_JOINT_ANGLE,
+    MAX_PITCH,
+    ContactAngleEstimator,
+)
 
 #: Share of the way the controller's contact angles move to the estimator's each
 #: tick (a first-order low-pass): sensor noise reaches the estimate through the
 #: differenced suspension angles, and unfiltered it made the wheels fight.
 SMOOTHING = 0.5
+#: Ticks in a row whose suspension readings are dropped after which the current angles
+#: are taken as the reference for the next rates (a sensor re-zeroed, not a glitch).
+RESYNC_TICKS = 5
 
 
 class _ContactAngleControl(HoldsEnv):
@@ -89,12 +100,19 @@ class ContactAnglePolicy(_ContactAngleControl):
     def __init__(self, env: gym.Env, speed: float | None = None, deadband: float = 0.05) -> None:
         super().__init__(env, speed, deadband)
         rover = self.rover
-        self.estimator = ContactAngleEstimator(rover.geometry)
+        self.estimator = ContactAngleEstimator(
+            rover.geometry, rover.dt,
+            # a motor speed beyond this is impossible: 3x the motor's limit, as SMAC's
+            max_motor_speed=MAX_ROLL_FACTOR * rover.max_wheel_speed)
         slices = rover.obs_slices
         self._pitch, self._gyro = slices["imu_pitch"], slices["imu_angular_velocity"]
         self._angles = [slices[name] for name in rover.suspension_names]
         self._speeds = slices["wheel_speed"]
+        self._started = False
         self._last_angles: NDArray[np.float64] | None = None
+        self._last_pitch = 0.0
+        self._ticks = 1  # since the last good suspension angles
+        self._dropped = 0  # ticks in a row whose suspension readings were dropped
 
     def predict(
         self,
@@ -106,15 +124,32 @@ class ContactAnglePolicy(_ContactAngleControl):
         """Estimate the contact angles from ``observation`` and return the wheel-speed action."""
         observation = single_observation(observation, self._shape).astype(np.float64)
         angles = np.array([float(observation[s][0]) for s in self._angles])
-        if starts_episode(episode_start) or self._last_angles is None:
-            self.reset()
-            self._last_angles = angles
-        rates = (angles - self._last_angles) / self.rover.dt
-        self._last_angles = angles
         pitch = float(observation[self._pitch][0])
         pitch_rate = float(observation[self._gyro][1])  # body y: positive pitches the nose down
+        if starts_episode(episode_start) or not self._started:
+            self.reset()
+            self._started = True
+        if self._last_angles is None:  # nothing to difference yet: still
+            rates = np.zeros_like(angles)
+        else:
+            rates = (angles - self._last_angles) / (self.rover.dt * self._ticks)
         estimate = self.estimator.update(pitch, pitch_rate, angles, rates,
                                          observation[self._speeds])
+        dropped = self.estimator.dropped
+        if "suspension" in dropped:
+            self._ticks += 1
+            self._dropped += 1
+            if self._dropped >= RESYNC_TICKS and bool(np.all(np.abs(angles) <= MAX_JOINT_ANGLE)):
+                self._last_angles, self._ticks, self._dropped = angles, 1, 0
+            elif self._last_angles is not None:
+                angles = self._last_angles  # the controller's: the last good ones
+            else:
+                angles = np.zeros_like(angles)  # none yet: the flat-ground pose
+        else:
+            self._last_angles, self._ticks, self._dropped = angles, 1, 0
+        if "attitude" in dropped and not abs(pitch) <= MAX_PITCH:
+            pitch = self._last_pitch
+        self._last_pitch = pitch
         self.contact_angles += SMOOTHING * (estimate - self.contact_angles)
         return self._action(pitch, angles), state
 
@@ -126,7 +161,9 @@ class ContactAnglePolicy(_ContactAngleControl):
         """Forget the estimate (level ground), as at power-up; the next call starts afresh."""
         self.estimator.reset()
         self.contact_angles[:] = 0.0
+        self._started = False
         self._last_angles = None
+        self._last_pitch, self._ticks, self._dropped = 0.0, 1, 0
 
 
 class ContactAngleOraclePolicy(_ContactAngleControl):

@@ -5,8 +5,8 @@ tangent at the contact point, at its rim speed: v_i = r·ω_i·(cos γ_i, sin γ
 where γ_i is the contact angle (the slope of the ground under the wheel,
 positive rising ahead) and ω_i the wheel's turn rate relative to the ground
 (motor rate plus the pitch rate of the link it turns on).  The suspension ties
-the wheels of a side together: each centre's velocity is the body origin's plus
-the rate of change of its position relative to the body,
+the wheels together: each centre's velocity is the body origin's plus the rate
+of change of its position relative to the body,
 
     v_i = v_B + d/dt p_i(β, q),
 
@@ -14,19 +14,32 @@ with p_i the suspension's forward kinematics (`smac_gym.rover.kinematics`, from
 the URDF), β the body pitch and q the suspension angles.  Iagnemma & Dubowsky
 (2000, "Vehicle wheel-ground contact angle estimation", and *Mobile Robots in
 Rough Terrain*, Springer 2004, ch. 3) solve these rigid-link velocity
-constraints for the contact angles.  Here, per side, they are solved in the
-least-squares form: the body velocity v_B (two unknowns) is the point whose
-distance from each −ṗ_i is the wheel's rim speed, |v_B + ṗ_i| = r·ω_i (three
-equations, Gauss–Newton), and each γ_i is then the direction of v_B + ṗ_i.
-Where the three circles nearly coincide (the suspension does not move: level
-ground or a uniform slope) the problem is singular; a small pull towards a
-prior decides it: the last estimate, relaxing towards the body's own axis at
-the wheels' mean speed, which is what a rigid rover does on such ground (a
-regularized Gauss–Newton step, in place of the original's Kalman filter).  A
-tick whose wheel speeds no rigid motion fits (a wheel slips: `SLIP_GATE`)
-takes the prior for the body velocity, the suspension's rates still used.  At
-rest nothing is observable and the last estimate is held: the method's known
-blind spot.
+constraints for the contact angles with an extended Kalman filter.  Here the
+filter's state is the body velocity v_B (x and z, world-aligned, m/s), one for
+the whole rover: the six wheels measure it, |v_B + ṗ_i| = |r·ω_i|, each with
+the noise `WHEEL_SPEED_STD`; each γ_i is then the direction of v_B + ṗ_i.
+The update is iterated (Gauss–Newton on the 2×2 normal equations
+(JᵀJ/σ² + Λ) δ = −(Jᵀr/σ² + Λ·(v − prior)), Λ the information of the prior
+and of the axis, below): an iterated extended Kalman filter.
+
+Where the suspension does not move (level ground, a uniform slope) the six
+equations say how fast the body moves, not in which direction.  Two things
+decide it there, as their weights say: the last estimate, carried forward with
+the process noise of the body's acceleration (`ACCELERATION_STD`), and the
+body's own axis, which a rover's velocity follows to within a few degrees
+(`AXIS_SLOPE_STD`).  Without them the direction follows sensor noise, and a
+wrong direction confirms itself: the controller spins a side's wheels faster
+for the steeper slope it believes, and the encoders then report those speeds
+(docs/traction.md gives the measurement).
+
+A wheel whose speed misses the fitted motion by more than `SLIP_GATE` of the
+mean speed slips: it is left out and the rest refitted; a tick no rigid motion
+fits, or whose solve is lost, is not used (the prior stands).  At rest nothing
+is observable and the last estimate is held: the method's known blind spot.
+Readings that cannot be true are dropped before they reach the filter
+(`ContactAngleEstimator.update`): a non-finite value, a pitch beyond ±90°, a
+suspension angle beyond ±180°, a rate beyond `MAX_RATE`, a motor speed beyond
+the estimator's ``max_motor_speed``.
 
 numpy only, no PyBullet, no env; the update (`_update`) is compiled by numba where
 it is installed (`smac_gym.rover.jit`), plain Python otherwise, to the same bit.
@@ -51,21 +64,39 @@ from smac_gym.rover.kinematics import (
     rotate,
 )
 
-#: Below this mean rim speed of a side's wheels (m/s) the side is at rest: its
-#: contact angles are not observable and the last estimate is held.
+#: Below this mean rim speed of the wheels (m/s) the rover is at rest: its contact
+#: angles are not observable and the last estimate is held.
 REST_SPEED = 0.01
-#: Weight of the pull towards the prior body velocity (relative to the wheels'
-#: equations): small, so it matters only where they are singular.
-PRIOR_WEIGHT = 1e-3
-#: Per update, the prior moves this share of the way from the last estimate towards
-#: the body's axis: where the wheels say nothing, the estimate relaxes to it in a
-#: few seconds at 20 Hz.
-AXIS_PULL = 0.05
-#: A wheel whose speed misses the fitted rigid motion by more than this share of the
-#: side's mean speed slips: the tick's wheel speeds are not used (the prior stands in).
+#: A wheel's rim speed as a measurement of its centre's speed: its standard deviation,
+#: m/s.  The encoders' quantization and the suspension rates, differenced from angle
+#: sensors between ticks, carry about this much at the default sensor noise.
+WHEEL_SPEED_STD = 0.01
+#: The body's velocity points along its axis to within this slope (rise over run),
+#: as a standard deviation: on the suite's obstacles the two differ by 3.7° RMS
+#: (at most 10°), taken twice (about 7.5°) because the difference is not white.
+AXIS_SLOPE_STD = 0.13
+#: The body's acceleration between ticks, m/s², as a standard deviation: the filter's
+#: process noise, which lets the last estimate age.
+ACCELERATION_STD = 0.5
+#: The first estimate: the body's axis at the wheels' mean speed, to within this, m/s.
+START_STD = 0.05
+#: A wheel whose speed misses the fitted motion by more than this share of the mean
+#: speed slips: it is left out of the tick's fit.
 SLIP_GATE = 0.3
-#: Gauss–Newton iterations per update.
+#: Gauss–Newton iterations per fit, at most.
 ITERATIONS = 8
+#: Pitch and suspension rates beyond this are glitches, rad/s: half a radian in a
+#: 20 Hz tick, several times what a rover at walking speed turns on a step.
+MAX_RATE = 10.0
+#: The range of a plausible pitch reading (an AHRS gives ±90°) and suspension angle, rad.
+MAX_PITCH = math.pi / 2
+MAX_JOINT_ANGLE = math.pi
+#: `_update`'s outcome, bits: the wheels were fitted; the attitude, the suspension
+#: readings were dropped (the tick with them); a motor speed was (its wheel left out).
+FITTED, ATTITUDE, SUSPENSION, MOTOR = 1, 2, 4, 8
+#: The body velocity filter's state: vx, vz (m/s), then its information matrix (the
+#: inverse covariance, s²/m²) as i11, i12, i22.  NaN: no estimate yet.
+STATE_SIZE = 5
 
 
 class ContactAngleEstimator:
@@ -73,12 +104,21 @@ class ContactAngleEstimator:
 
     Args:
         geometry: the rover (its URDF).
+        dt: the time between updates, s (the control period): the filter's process noise
+            grows with it.
+        max_motor_speed: rad/s; a motor speed reading beyond it is a glitch and that wheel
+            is left out of the tick.  None: only non-finite readings are.
     """
 
-    def __init__(self, geometry: RoverGeometry) -> None:
+    def __init__(self, geometry: RoverGeometry, dt: float,
+                 max_motor_speed: float | None = None) -> None:
+        if not dt > 0.0 or not math.isfinite(dt):
+            raise ValueError(f"dt must be a positive number of seconds, got {dt!r}")
         self.geometry = geometry
         self.kinematics = PlanarKinematics(geometry)
         self.radius = geometry.wheel_radius
+        self.dt = dt
+        self.max_motor_speed = math.inf if max_motor_speed is None else float(max_motor_speed)
         self._joints = (len(geometry.suspension_joints),)  # the angles' shape
         # both sides' `RatePlan`s stacked (the node trees padded to one length with nodes
         # no wheel ends at), and each side's wheels in `WHEEL_ORDER`: arrays, for `_update`
@@ -96,12 +136,27 @@ class ContactAngleEstimator:
         """Forget the estimate: level ground, the body at rest."""
         self.contact_angles = np.zeros(len(WHEEL_ORDER))
         """(6,) rad, in `WHEEL_ORDER`: the latest estimate."""
-        # per side (`SIDES`), the last body velocity (vx, vz), m/s; NaN: none yet
-        self._velocity = np.full((len(SIDES), 2), np.nan)
+        self._state = np.full(STATE_SIZE, np.nan)
+        #: What the last update did not use: any of "attitude", "suspension" (the tick
+        #: was dropped, the estimate held) and "motor" (a wheel left out).
+        self.dropped: tuple[str, ...] = ()
+        #: Whether the last update fitted the wheels (false: at rest, dropped, slipping
+        #: beyond what a fit explains, or a lost solve; the estimate then follows the prior).
+        self.fitted = False
+
+    @property
+    def body_velocity(self) -> NDArray[np.float64]:
+        """(2,) m/s, world-aligned x and z: the filter's body velocity (NaN before the first)."""
+        return self._state[:2].copy()
 
     def update(self, pitch: float, pitch_rate: float, angles: Sequence[float],
                angle_rates: Sequence[float], motor_speeds: Sequence[float]) -> NDArray[np.float64]:
         """One estimate from one control tick's readings; returns `contact_angles`.
+
+        Readings that cannot be true never reach the filter: a non-finite or
+        out-of-range pitch, pitch rate, suspension angle or rate drops the tick (the
+        estimate is held), a non-finite or too fast motor speed leaves its wheel out
+        (`dropped` says which).
 
         Args:
             pitch: body pitch, rad (positive nose down).
@@ -122,69 +177,115 @@ class ContactAngleEstimator:
             raise ValueError(f"expected {joints[0]} suspension angles, {joints[0]} rates and 6 "
                              f"motor speeds, got shapes {angles.shape}, {angle_rates.shape} "
                              f"and {motors.shape}")
-        _update(self._nodes, self._ends, self._chains, self._wheels, self.radius, float(pitch),
-                float(pitch_rate), angles, angle_rates, motors, self._velocity,
-                self.contact_angles)
+        outcome = _update(self._nodes, self._ends, self._chains, self._wheels, self.radius,
+                          self.dt, self.max_motor_speed, float(pitch), float(pitch_rate),
+                          angles, angle_rates, motors, self._state, self.contact_angles)
+        self.fitted = bool(outcome & FITTED)
+        self.dropped = _DROPPED[outcome >> 1]
         return self.contact_angles
 
 
+#: `dropped` for each combination of the outcome's bits past `FITTED`.
+_DROPPED = tuple(tuple(name for bit, name in ((ATTITUDE, "attitude"), (SUSPENSION, "suspension"),
+                                              (MOTOR, "motor")) if (code << 1) & bit)
+                 for code in range(8))
+
+
 def _update(nodes: NDArray[np.float64], ends: NDArray[np.int64], chains: NDArray[np.float64],
-            wheels: NDArray[np.int64], radius: float, pitch: float, pitch_rate: float,
-            angles: NDArray[np.float64], angle_rates: NDArray[np.float64],
-            motors: NDArray[np.float64], velocity: NDArray[np.float64],
-            contact_angles: NDArray[np.float64]) -> None:
-    """`ContactAngleEstimator.update`: ``contact_angles`` (rad) and each side's body
-    ``velocity`` (m/s; NaN: none yet) in place.
+            wheels: NDArray[np.int64], radius: float, dt: float, max_motor_speed: float,
+            pitch: float, pitch_rate: float, angles: NDArray[np.float64],
+            angle_rates: NDArray[np.float64], motors: NDArray[np.float64],
+            state: NDArray[np.float64], contact_angles: NDArray[np.float64]) -> int:
+    """`ContactAngleEstimator.update`: ``contact_angles`` (rad) and the filter's
+    ``state`` (`STATE_SIZE`) in place; returns the outcome's bits (`FITTED`, and
+    which readings were dropped).
 
     Compiled where numba is installed (the update runs every tick; in Python the
     interpreter's overheads are several times the arithmetic).  One call per tick,
-    arrays only: the call itself, made after a physics step has emptied the CPU's
-    caches, costs as much as the work.  ``_update.py_func`` is the same code run as
-    Python.
+    arrays only, the readings checked here too: the call itself, made after a physics
+    step has emptied the CPU's caches, costs as much as the work.  ``_update.py_func``
+    is the same code run as Python.
     """
-    rates = np.empty((3, 3))
+    # readings that cannot be true (NaN fails every comparison)
+    outcome = 0
+    if not (abs(pitch) <= MAX_PITCH and abs(pitch_rate) <= MAX_RATE):
+        outcome |= ATTITUDE
+    for k in range(len(angles)):
+        if not (abs(angles[k]) <= MAX_JOINT_ANGLE and abs(angle_rates[k]) <= MAX_RATE):
+            outcome |= SUSPENSION
+    if outcome:
+        return outcome  # the tick is dropped: the last estimate stands
+    use = np.empty(6, dtype=np.bool_)
+    for w in range(6):
+        use[w] = abs(motors[w]) <= max_motor_speed
+        if not use[w]:
+            outcome |= MOTOR
+    # per wheel (`WHEEL_ORDER`): its centre's rate relative to the body (x, z) and its
+    # carrier's pitch rate
+    rates = np.empty((6, 3))
+    side_rates = np.empty((3, 3))
     for side in range(len(wheels)):
         centre_rates(nodes[side], ends[side], chains[side], pitch, pitch_rate, angles,
-                     angle_rates, rates)
-        _update_side(rates, wheels[side], radius, pitch, motors, velocity[side], contact_angles)
-
-
-def _update_side(rates: NDArray[np.float64], wheels: NDArray[np.int64], radius: float,
-                 pitch: float, motors: NDArray[np.float64], velocity: NDArray[np.float64],
-                 contact_angles: NDArray[np.float64]) -> None:
-    """One side of `_update`, given its wheels' `centre_rates`."""
-    # the rim speed relative to the ground: motor plus carrier (a pitch-down turn of
-    # the carrier rolls the wheel forward, as the motor's positive turn does)
-    rim0 = radius * (motors[wheels[0]] + rates[0, 2])
-    rim1 = radius * (motors[wheels[1]] + rates[1, 2])
-    rim2 = radius * (motors[wheels[2]] + rates[2, 2])
-    speed = (rim0 + rim1 + rim2) / 3.0
+                     angle_rates, side_rates)
+        for k in range(3):
+            for c in range(3):
+                rates[wheels[side, k], c] = side_rates[k, c]
+    # the rim speed relative to the ground: motor plus carrier (a pitch-down turn of the
+    # carrier rolls the wheel forward, as the motor's positive turn does)
+    rims = np.zeros(6)
+    total, count = 0.0, 0
+    for w in range(6):
+        if use[w]:
+            rims[w] = radius * (motors[w] + rates[w, 2])
+            total += rims[w]
+            count += 1
+    if count < 2:
+        return outcome  # too few wheels to say anything: the last estimate stands
+    speed = total / count
     if abs(speed) < REST_SPEED:
-        return  # at rest: nothing observable, the last estimate stands
-    # the prior: the last estimate, drawn a little towards the body's axis at the
-    # wheels' mean speed (what a rigid rover does on ground the suspension does not
-    # feel: level or a uniform slope)
-    axis_x, axis_z = speed * math.cos(pitch), -speed * math.sin(pitch)
-    if math.isnan(velocity[0]):
-        prior_x, prior_z = axis_x, axis_z
+        return outcome  # at rest: nothing observable, the last estimate stands
+    # the body's axis, and the normal to it: the velocity points along the axis to
+    # within AXIS_SLOPE_STD, the weight of that pseudo-measurement
+    axis_x, axis_z = math.cos(pitch), -math.sin(pitch)
+    normal_x, normal_z = -axis_z, axis_x
+    axis_weight = 1.0 / (AXIS_SLOPE_STD * speed) ** 2
+    # the prior: the last estimate, its covariance grown by the process noise (or, the
+    # first time, the axis at the wheels' mean speed)
+    start = 1.0 / START_STD ** 2
+    if math.isnan(state[0]):
+        prior_x, prior_z, i11, i12, i22 = speed * axis_x, speed * axis_z, start, 0.0, start
     else:
-        prior_x = velocity[0] + AXIS_PULL * (axis_x - velocity[0])
-        prior_z = velocity[1] + AXIS_PULL * (axis_z - velocity[1])
-    # where the wheels slip (no rigid motion fits them), the prior: the estimate
-    # relaxes towards the body's axis instead of holding a value slip may have spoilt
-    fits, vx, vz = _solve(rates, rim0, rim1, rim2, prior_x, prior_z)
-    if not fits:
-        vx, vz = prior_x, prior_z
-    if vx * axis_x + vz * axis_z <= 0.0:
-        # the body moving against its wheels: the mirror solution of the singular
-        # case, a trap the weak prior cannot pull it out of; restart from the axis
-        vx, vz = axis_x, axis_z
-    velocity[0], velocity[1] = vx, vz
+        prior_x, prior_z = state[0], state[1]
+        i11, i12, i22 = _aged(state[2], state[3], state[4], (ACCELERATION_STD * dt) ** 2)
+    solution = np.empty(STATE_SIZE)
+    fits = _solve(rates, rims, use, prior_x, prior_z, i11, i12, i22, normal_x, normal_z,
+                  axis_weight, solution)
+    if fits and (solution[0] * axis_x + solution[1] * axis_z) * speed <= 0.0:
+        # the body moving against its wheels' travel: the mirror solution of the
+        # singular case, a trap the prior cannot pull it out of; restart from the axis
+        solution[0], solution[1] = speed * axis_x, speed * axis_z
+        solution[2], solution[3], solution[4] = start, 0.0, start
+    if not fits:  # no measurement: the prior, aged
+        solution[0], solution[1], solution[2], solution[3], solution[4] = (
+            prior_x, prior_z, i11, i12, i22)
+    for k in range(STATE_SIZE):
+        state[k] = solution[k]
+    vx, vz = state[0], state[1]
     direction = -1.0 if speed < 0.0 else 1.0  # reversing: the tangents point backwards
-    for wheel in range(3):
-        along, up = direction * (vx + rates[wheel, 0]), direction * (vz + rates[wheel, 1])
+    for w in range(6):
+        along, up = direction * (vx + rates[w, 0]), direction * (vz + rates[w, 1])
         if along > 0.0:  # a centre moving against its wheels' travel: not a ground angle
-            contact_angles[wheels[wheel]] = math.atan2(up, along)
+            contact_angles[w] = math.atan2(up, along)
+    return outcome | FITTED if fits else outcome
+
+
+def _aged(i11: float, i12: float, i22: float, q: float) -> tuple[float, float, float]:
+    """The information matrix of a covariance grown by ``q`` (m²/s²) on both axes:
+    (I⁻¹ + q·1)⁻¹, for a 2×2 information I = [[i11, i12], [i12, i22]]."""
+    det = i11 * i22 - i12 * i12
+    p11, p12, p22 = i22 / det + q, -i12 / det, i11 / det + q
+    det = p11 * p22 - p12 * p12
+    return p22 / det, -p12 / det, p11 / det
 
 
 def _length(x: float, z: float) -> float:
@@ -193,44 +294,52 @@ def _length(x: float, z: float) -> float:
     return math.sqrt(x * x + z * z)
 
 
-def _solve(rates: NDArray[np.float64], rim0: float, rim1: float, rim2: float,
-           prior_x: float, prior_z: float) -> tuple[bool, float, float]:
-    """The body velocity v with |v + ṗ_i| closest to |rim_i|, pulled towards the prior.
+def _fit(rates: NDArray[np.float64], rims: NDArray[np.float64], use: NDArray[np.bool_],
+         prior_x: float, prior_z: float, i11: float, i12: float, i22: float,
+         normal_x: float, normal_z: float, axis_weight: float,
+         solution: NDArray[np.float64]) -> bool:
+    """Gauss–Newton from the prior for the body velocity v that minimizes
 
-    ``rates`` are the three wheels' `centre_rates` (ṗ_i's x and z, then the
-    carrier's rate, unused here).  Returns ``(fits, vx, vz)``.
+        Σ_used (|v + ṗ_i| − |rim_i|)² / σ² + (n·v)²·axis_weight + (v − prior)ᵀ I (v − prior),
 
-    Gauss–Newton on the 2×2 normal equations, its steps no longer than the
-    fastest wheel's speed.  ``fits`` is false where no-slip rolling does not
-    explain the wheels (slip breaks the model's premise): a wheel's residual
-    beyond `SLIP_GATE` of the side's mean speed; a solution beyond three times
-    the fastest wheel's speed is dropped for the prior.
+    σ being `WHEEL_SPEED_STD`, n the normal to the body's axis, I the prior's
+    information.  Writes v and the information at the solution (the normal matrix,
+    the posterior's inverse covariance) into ``solution``; returns false where the
+    solve is lost (not finite).  The matrix is positive definite (I is), so every
+    step is defined; no step is longer than the fastest wheel's speed.
     """
-    p0x, p0z, p1x, p1z, p2x, p2z = (rates[0, 0], rates[0, 1], rates[1, 0], rates[1, 1],
-                                    rates[2, 0], rates[2, 1])
-    s0, s1, s2 = abs(rim0), abs(rim1), abs(rim2)
+    wheel_weight = 1.0 / WHEEL_SPEED_STD ** 2
+    reach = REST_SPEED
+    for w in range(6):
+        if use[w]:
+            reach = max(reach, abs(rims[w]))
+    tolerance = 1e-6 * reach  # a micrometre per second at walking speed
     vx, vz = prior_x, prior_z
-    weight = PRIOR_WEIGHT
-    reach = max(max(s0, s1, s2), REST_SPEED)
-    tolerance = 1e-9 * reach
+    a11 = a12 = a22 = 0.0
     for _ in range(ITERATIONS):
-        # normal equations (JᵀJ + w·I) step = −(Jᵀr + w·(v − prior)), J's rows the
-        # unit vectors along v + ṗ_i, r the residuals |v + ṗ_i| − |rim_i|
-        ox, oz = vx + p0x, vz + p0z
-        length = _length(ox, oz) or 1e-9
-        j0x, j0z, r0 = ox / length, oz / length, length - s0
-        ox, oz = vx + p1x, vz + p1z
-        length = _length(ox, oz) or 1e-9
-        j1x, j1z, r1 = ox / length, oz / length, length - s1
-        ox, oz = vx + p2x, vz + p2z
-        length = _length(ox, oz) or 1e-9
-        j2x, j2z, r2 = ox / length, oz / length, length - s2
-        a11 = weight + j0x * j0x + j1x * j1x + j2x * j2x
-        a12 = weight + j0x * j0z + j1x * j1z + j2x * j2z
-        a22 = weight + j0z * j0z + j1z * j1z + j2z * j2z
-        b1 = -weight * (vx - prior_x) - j0x * r0 - j1x * r1 - j2x * r2
-        b2 = -weight * (vz - prior_z) - j0z * r0 - j1z * r1 - j2z * r2
+        # (JᵀJ/σ² + n nᵀ·axis_weight + I) δ = −(Jᵀr/σ² + n (n·v)·axis_weight + I (v − prior))
+        lateral = (normal_x * vx + normal_z * vz) * axis_weight
+        a11 = i11 + axis_weight * normal_x * normal_x
+        a12 = i12 + axis_weight * normal_x * normal_z
+        a22 = i22 + axis_weight * normal_z * normal_z
+        b1 = -(i11 * (vx - prior_x) + i12 * (vz - prior_z)) - normal_x * lateral
+        b2 = -(i12 * (vx - prior_x) + i22 * (vz - prior_z)) - normal_z * lateral
+        for w in range(6):
+            if not use[w]:
+                continue
+            ox, oz = vx + rates[w, 0], vz + rates[w, 1]
+            length = _length(ox, oz)
+            if not length > 1e-12:  # a centre at rest has no direction
+                continue
+            jx, jz, residual = ox / length, oz / length, length - abs(rims[w])
+            a11 += wheel_weight * jx * jx
+            a12 += wheel_weight * jx * jz
+            a22 += wheel_weight * jz * jz
+            b1 -= wheel_weight * jx * residual
+            b2 -= wheel_weight * jz * residual
         det = a11 * a22 - a12 * a12
+        if not det > 0.0:  # lost (NaN or overflow)
+            return False
         dx = (a22 * b1 - a12 * b2) / det
         dz = (a11 * b2 - a12 * b1) / det
         step = _length(dx, dz)
@@ -239,15 +348,50 @@ def _solve(rates: NDArray[np.float64], rim0: float, rim1: float, rim2: float,
         vx, vz = vx + dx, vz + dz
         if abs(dx) + abs(dz) < tolerance:
             break
-    if not _length(vx, vz) <= 3.0 * reach:  # lost (or NaN): keep the prior
-        return True, prior_x, prior_z
-    gate = SLIP_GATE * abs(rim0 + rim1 + rim2) / 3.0
-    slips = (abs(_length(vx + p0x, vz + p0z) - s0) > gate
-             or abs(_length(vx + p1x, vz + p1z) - s1) > gate
-             or abs(_length(vx + p2x, vz + p2z) - s2) > gate)
-    return not slips, vx, vz
+    if not _length(vx, vz) <= 3.0 * reach:  # lost (or NaN)
+        return False
+    solution[0], solution[1], solution[2], solution[3], solution[4] = vx, vz, a11, a12, a22
+    return True
+
+
+def _solve(rates: NDArray[np.float64], rims: NDArray[np.float64], use: NDArray[np.bool_],
+           prior_x: float, prior_z: float, i11: float, i12: float, i22: float,
+           normal_x: float, normal_z: float, axis_weight: float,
+           solution: NDArray[np.float64]) -> bool:
+    """`_fit`, then the slip test: wheels whose speed misses the fit by more than
+    `SLIP_GATE` of the mean speed are left out (``use`` is updated) and the rest
+    refitted once.  Returns whether the tick is fitted: false where the solve is
+    lost, fewer than two wheels are left, or the refit still misses a wheel (no
+    rigid motion explains the wheels; slip breaks the model's premise).
+    """
+    total, count = 0.0, 0
+    for w in range(6):
+        if use[w]:
+            total += abs(rims[w])
+            count += 1
+    gate = SLIP_GATE * total / count
+    for attempt in range(2):
+        if not _fit(rates, rims, use, prior_x, prior_z, i11, i12, i22, normal_x, normal_z,
+                    axis_weight, solution):
+            return False
+        vx, vz = solution[0], solution[1]
+        slipping = 0
+        for w in range(6):
+            if use[w] and abs(_length(vx + rates[w, 0], vz + rates[w, 1]) - abs(rims[w])) > gate:
+                slipping += 1
+        if slipping == 0:
+            return True
+        if attempt == 1:
+            return False
+        for w in range(6):
+            if use[w] and abs(_length(vx + rates[w, 0], vz + rates[w, 1]) - abs(rims[w])) > gate:
+                use[w] = False
+                count -= 1
+        if count < 2:
+            return False
+    return False
 
 
 #: The update, compiled with everything it calls (`smac_gym.rover.jit`).
-_update = Compiled(_update, calls=(centre_rates, centre_3d, _chain_pitch, rotate, _update_side,
-                                   _length, _solve))
+_update = Compiled(_update, calls=(centre_rates, centre_3d, _chain_pitch, rotate, _aged, _length,
+                                   _fit, _solve))

@@ -62,7 +62,12 @@ def test_tiny_run_writes_every_output(tmp_path):
                                            (["--terrains", "moon"], "unknown terrain"),
                                            (["--frictions", "ice"], "unknown friction"),
                                            (["--frictions", "11"], "(0, 10)"),
-                                           (["--frictions", "nan"], "finite")])
+                                           (["--frictions", "nan"], "finite"),
+                                           (["--courses", "moon:high"], "not 'paper'"),
+                                           (["--courses", "hill"], "TERRAIN:FRICTION"),
+                                           (["--courses", "hill:ice"], "unknown friction"),
+                                           (["--courses", "paper", "--terrains", "hill"],
+                                            "replaces")])
 def test_bad_names_are_refused(args, message):
     result = run(*args)
     assert result.returncode == 2 and message in result.stderr
@@ -238,3 +243,10 @@ def test_the_current_folder_can_be_the_output_folder(tmp_path, monkeypatch):
     names = {p.name for p in tmp_path.iterdir()}
     assert {"summary.md", "run.json", "notes.txt"} <= names
     assert not any(name.startswith(".partial") for name in names)
+
+
+def test_courses_name_pairs_and_the_paper_suite_once_each(tmp_path):
+    evaluate = _evaluate_module()
+    args = evaluate.parse_args(["--courses", "paper", "random:high", "hill:high",
+                                "--out", str(tmp_path)])
+    assert evaluate.courses(args) == [*evaluate.PAPER_SUITE, ("random", "high")]

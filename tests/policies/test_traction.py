@@ -2,6 +2,7 @@
 
 import math
 
+import numpy as np
 import pytest
 
 from smac_gym.evaluation.episode import run_episode
@@ -43,3 +44,51 @@ def test_the_episode_reports_the_estimates_error_in_degrees(make_env):
     result = run_episode(env, ContactAnglePolicy(env), 0)
     assert 0.1 < result["contact_angle_rmse_deg"] < 3.0
     assert math.isnan(run_episode(env, UniformSpeedPolicy(env), 0)["contact_angle_rmse_deg"])
+
+
+def _drive(env, policy, corrupt, ticks):
+    """``ticks`` actions of ``policy`` reading observations ``corrupt(tick, observation)``
+    gives (the env is untouched); returns the actions."""
+    observation, _ = env.reset(seed=0)
+    actions = []
+    for tick in range(ticks):
+        action, _ = policy.predict(corrupt(tick, observation.copy()), episode_start=tick == 0)
+        actions.append(action)
+        observation, *_ = env.step(action)
+    return np.array(actions)
+
+
+@pytest.mark.integration  # a part of a traverse, several times over
+@pytest.mark.parametrize("fault", ["inf wheel speed once", "NaN pitch every 10th",
+                                   "NaN suspension angle every 10th", "pitch +10 rad once",
+                                   "suspension angle +1 rad once", "all NaN every 10th"])
+def test_impossible_readings_never_reach_the_actions(make_env, fault):
+    """Each fault found by fuzzing the earlier policy (one inf wheel speed left every later
+    action NaN; NaN readings gave NaN actions); a glitch leaves no lasting trace either."""
+    env = make_env(terrain="smooth_step", friction="high")
+    rover = env.unwrapped
+    pitch, speeds = rover.obs_slices["imu_pitch"], rover.obs_slices["wheel_speed"]
+    angle = rover.obs_slices[rover.suspension_names[0]]
+
+    def corrupt(tick, observation):
+        if fault == "inf wheel speed once" and tick == 60:
+            observation[speeds.start] = np.inf
+        elif fault == "NaN pitch every 10th" and tick % 10 == 9:
+            observation[pitch] = np.nan
+        elif fault == "NaN suspension angle every 10th" and tick % 10 == 9:
+            observation[angle] = np.nan
+        elif fault == "pitch +10 rad once" and tick == 60:
+            observation[pitch] += 10.0
+        elif fault == "suspension angle +1 rad once" and tick == 60:
+            observation[angle] += 1.0
+        elif fault == "all NaN every 10th" and tick % 10 == 9:
+            observation[:] = np.nan
+        return observation
+
+    policy = ContactAnglePolicy(env)
+    clean = _drive(env, ContactAnglePolicy(env), lambda tick, observation: observation, 160)
+    faulty = _drive(env, policy, corrupt, 160)
+    assert np.all(np.isfinite(faulty))
+    assert np.all(np.isfinite(policy.contact_angles))
+    if "once" in fault:  # 40 ticks (2 s) after the glitch, driving as without it
+        np.testing.assert_allclose(faulty[100:], clean[100:], atol=0.05)

@@ -19,18 +19,21 @@ from smac_gym.traction.estimator import ContactAngleEstimator
 ROVERS = ("rocker_bogie", "crab")
 
 
-def motion(t, joints):
-    """A rover state as exact functions of time: pitch, suspension angles, body velocity."""
+def motion(t, joints, off_axis=0.0):
+    """A rover state as exact functions of time: pitch, suspension angles, body velocity.
+
+    The body moves along its own axis, as a rover's does to within a few degrees, or
+    ``off_axis`` (rad) at most away from it."""
     pitch = 0.12 * math.sin(0.9 * t)
     angles = np.array([0.15 * math.sin(1.3 * t + j) for j in range(joints)])
-    body = np.array([0.15 + 0.03 * math.sin(0.7 * t), 0.04 * math.sin(1.1 * t)])
-    return pitch, angles, body
+    speed, heading = 0.15 + 0.03 * math.sin(0.7 * t), -pitch + off_axis * math.sin(1.1 * t)
+    return pitch, angles, speed * np.array([math.cos(heading), math.sin(heading)])
 
 
-def truth(kinematics, t, joints, h=1e-6):
+def truth(kinematics, t, joints, h=1e-6, off_axis=0.0):
     """Exact readings and contact angles at time t: every wheel rolls without slip."""
-    pitch, angles, body = motion(t, joints)
-    ahead, behind = motion(t + h, joints), motion(t - h, joints)
+    pitch, angles, body = motion(t, joints, off_axis)
+    ahead, behind = motion(t + h, joints, off_axis), motion(t - h, joints, off_axis)
     pitch_rate = (ahead[0] - behind[0]) / (2 * h)
     angle_rates = (ahead[1] - behind[1]) / (2 * h)
     r = kinematics.geometry.wheel_radius
@@ -52,7 +55,7 @@ def truth(kinematics, t, joints, h=1e-6):
 def test_exact_kinematics_give_the_contact_angles_to_half_a_degree(rover):
     geometry = RoverGeometry.from_urdf(urdf_path(rover))
     kinematics = PlanarKinematics(geometry)
-    estimator = ContactAngleEstimator(geometry)
+    estimator = ContactAngleEstimator(geometry, 0.05)
     joints = len(geometry.suspension_joints)
     worst = 0.0
     for t in np.arange(0.0, 12.0, 0.05):
@@ -63,9 +66,123 @@ def test_exact_kinematics_give_the_contact_angles_to_half_a_degree(rover):
     assert math.degrees(worst) < 0.5
 
 
+@pytest.mark.parametrize("rover", ROVERS)
+def test_a_body_moving_off_its_axis_costs_less_than_that_angle(rover):
+    """Where the suspension says little about the direction, the body's axis decides:
+    moving up to 4° off it (a rover moves 3.7° RMS off it, docs/traction.md), the
+    estimate errs by less than that angle."""
+    geometry = RoverGeometry.from_urdf(urdf_path(rover))
+    kinematics = PlanarKinematics(geometry)
+    estimator = ContactAngleEstimator(geometry, 0.05)
+    joints = len(geometry.suspension_joints)
+    off_axis = math.radians(4.0)
+    worst = 0.0
+    for t in np.arange(0.0, 12.0, 0.05):
+        readings, expected = truth(kinematics, t, joints, off_axis=off_axis)
+        worst = max(worst, float(np.max(np.abs(estimator.update(*readings) - expected))))
+    assert worst < off_axis
+
+
+@pytest.mark.parametrize("rover", ROVERS)
+def test_a_uniform_slope_under_a_still_suspension_reads_as_its_slope(rover):
+    """The singular case: nothing in the suspension moves, so the wheels (here within ±2 %
+    of each other) say how fast the body moves, not in which direction; the body's axis
+    decides, also after driving on level ground first.  Slopes 0-45° both ways, 45°
+    itself included (the earlier solver's matrix JᵀJ + w·11ᵀ was singular there)."""
+    geometry = RoverGeometry.from_urdf(urdf_path(rover))
+    joints = len(geometry.suspension_joints)
+    still = np.zeros(joints)
+    speed = 0.15 / geometry.wheel_radius
+    noise = np.random.default_rng(0)
+    for slope in np.radians(np.arange(-45.0, 46.0, 5.0)):
+        estimator = ContactAngleEstimator(geometry, 0.05)
+        for pitch in [0.0] * 20 + [-slope] * 40:  # level, then the slope (nose up: pitch < 0)
+            estimate = estimator.update(pitch, 0.0, still, still,
+                                        speed * (1.0 + noise.uniform(-0.02, 0.02, 6)))
+        assert np.degrees(np.max(np.abs(estimate - slope))) < 1.0, np.degrees(slope)
+        assert estimator.fitted
+
+
+def test_a_pitch_a_hair_from_45_degrees_reads_the_slope():
+    """The issue's case: the earlier compiled update raised ZeroDivisionError here."""
+    geometry = RoverGeometry.from_urdf(urdf_path("rocker_bogie"))
+    estimator = ContactAngleEstimator(geometry, 0.05)
+    joints = len(geometry.suspension_joints)
+    estimate = estimator.update(-0.7853983044624329, 0.0, [0.0] * joints, [0.0] * joints,
+                                [1.875] * 6)
+    np.testing.assert_allclose(estimate, 0.7853983044624329, atol=1e-6)
+
+
+@pytest.mark.parametrize("fault, dropped", [
+    ({"pitch": math.nan}, "attitude"), ({"pitch": 10.0}, "attitude"),
+    ({"pitch_rate": math.inf}, "attitude"), ({"pitch_rate": 1e3}, "attitude"),
+    ({"angle": math.nan}, "suspension"), ({"angle": 4.0}, "suspension"),
+    ({"angle_rate": -math.inf}, "suspension"), ({"angle_rate": 50.0}, "suspension"),
+])
+def test_an_impossible_attitude_or_suspension_reading_drops_the_tick(fault, dropped):
+    geometry = RoverGeometry.from_urdf(urdf_path("rocker_bogie"))
+    kinematics, estimator = PlanarKinematics(geometry), ContactAngleEstimator(geometry, 0.05)
+    joints = len(geometry.suspension_joints)
+    for t in np.arange(0.0, 1.0, 0.05):
+        estimator.update(*truth(kinematics, t, joints)[0])
+    before = estimator.contact_angles.copy()
+    pitch, pitch_rate, angles, rates, motors = truth(kinematics, 1.0, joints)[0]
+    pitch = fault.get("pitch", pitch)
+    pitch_rate = fault.get("pitch_rate", pitch_rate)
+    angles[1] = fault.get("angle", angles[1])
+    rates[2] = fault.get("angle_rate", rates[2])
+    velocity = estimator.body_velocity
+    estimate = estimator.update(pitch, pitch_rate, angles, rates, motors)
+    np.testing.assert_array_equal(estimate, before)  # held: nothing reached the filter
+    np.testing.assert_array_equal(estimator.body_velocity, velocity)
+    assert estimator.dropped == (dropped,) and not estimator.fitted
+    readings, expected = truth(kinematics, 1.05, joints)
+    estimate = estimator.update(*readings)  # and the next good tick is read as usual
+    assert estimator.fitted and math.degrees(np.max(np.abs(estimate - expected))) < 0.5
+
+
+@pytest.mark.parametrize("reading", [math.nan, math.inf, 1e160, -40.0])
+def test_an_impossible_motor_speed_leaves_its_wheel_out(reading):
+    """Non-finite, overflowing the squares (1e160 rad/s raised ZeroDivisionError before), or
+    past the motor's limit: the wheel is left out, the other five still fit."""
+    geometry = RoverGeometry.from_urdf(urdf_path("rocker_bogie"))
+    kinematics = PlanarKinematics(geometry)
+    estimator = ContactAngleEstimator(geometry, 0.05, max_motor_speed=12.0)
+    joints = len(geometry.suspension_joints)
+    for t in np.arange(0.0, 1.0, 0.05):
+        estimator.update(*truth(kinematics, t, joints)[0])
+    (pitch, pitch_rate, angles, rates, motors), expected = truth(kinematics, 1.0, joints)
+    motors[WHEEL_ORDER.index("front_left")] = reading
+    estimate = estimator.update(pitch, pitch_rate, angles, rates, motors)
+    assert math.degrees(np.max(np.abs(estimate - expected))) < 0.5
+    assert estimator.dropped == ("motor",) and estimator.fitted
+
+
+def test_without_a_motor_limit_a_huge_motor_speed_is_a_slip_not_an_error():
+    geometry = RoverGeometry.from_urdf(urdf_path("crab"))
+    estimator = ContactAngleEstimator(geometry, 0.05)  # no max_motor_speed
+    joints = len(geometry.suspension_joints)
+    for huge in (1e160, 1e300):
+        estimate = estimator.update(0.0, 0.0, np.zeros(joints), np.zeros(joints),
+                                    [huge, 1.875, 1.875, 1.875, 1.875, 1.875])
+        assert np.all(np.isfinite(estimate)) and np.all(np.isfinite(estimator.body_velocity))
+
+
+def test_a_lost_solve_is_reported_as_not_fitting():
+    """A solve that does not end on a finite velocity keeps the prior, and says so (the
+    earlier solver returned the prior while reporting a fit)."""
+    rates, rims = np.zeros((6, 3)), np.full(6, 0.15)
+    rims[0] = 1e200  # its square overflows: the normal equations are lost
+    solution = np.zeros(estimator_module.STATE_SIZE)
+    use = np.ones(6, dtype=bool)
+    with np.errstate(over="ignore", invalid="ignore"):  # the overflow is the case
+        assert not estimator_module._solve(rates, rims, use, 0.15, 0.0, 1e3, 0.0, 1e3, 0.0,
+                                           1.0, 1e3, solution)
+
+
 def test_at_rest_the_last_estimate_is_held():
     geometry = RoverGeometry.from_urdf(urdf_path("rocker_bogie"))
-    kinematics, estimator = PlanarKinematics(geometry), ContactAngleEstimator(geometry)
+    kinematics, estimator = PlanarKinematics(geometry), ContactAngleEstimator(geometry, 0.05)
     joints = len(geometry.suspension_joints)
     readings, expected = truth(kinematics, 1.0, joints)
     before = estimator.update(*readings).copy()
@@ -76,7 +193,7 @@ def test_at_rest_the_last_estimate_is_held():
 
 def test_level_ground_with_a_still_suspension_reads_level():
     geometry = RoverGeometry.from_urdf(urdf_path("crab"))
-    estimator = ContactAngleEstimator(geometry)
+    estimator = ContactAngleEstimator(geometry, 0.05)
     joints = len(geometry.suspension_joints)
     speed = 0.15 / geometry.wheel_radius
     for _ in range(5):
@@ -87,7 +204,7 @@ def test_level_ground_with_a_still_suspension_reads_level():
 
 def test_a_slipping_wheels_speed_does_not_spoil_the_estimate():
     geometry = RoverGeometry.from_urdf(urdf_path("rocker_bogie"))
-    kinematics, estimator = PlanarKinematics(geometry), ContactAngleEstimator(geometry)
+    kinematics, estimator = PlanarKinematics(geometry), ContactAngleEstimator(geometry, 0.05)
     joints = len(geometry.suspension_joints)
     left = [WHEEL_ORDER.index(f"{p}_left") for p in WHEEL_POSITIONS]
     for t in np.arange(0.0, 1.0, 0.05):
@@ -106,9 +223,9 @@ def test_reversing_reads_the_same_ground():
     joints = len(geometry.suspension_joints)
     readings, expected = truth(kinematics, 2.0, joints)
     pitch, pitch_rate, angles, rates, motors = readings
-    forwards = ContactAngleEstimator(geometry).update(*readings)
+    forwards = ContactAngleEstimator(geometry, 0.05).update(*readings)
     # the same instant run backwards: every rate and wheel speed negated
-    backwards = ContactAngleEstimator(geometry).update(pitch, -pitch_rate, angles, -rates,
+    backwards = ContactAngleEstimator(geometry, 0.05).update(pitch, -pitch_rate, angles, -rates,
                                                       -motors)
     np.testing.assert_allclose(backwards, forwards, atol=1e-9)
     assert math.degrees(np.max(np.abs(forwards - expected))) < 1.0
@@ -146,7 +263,7 @@ def test_the_compiled_update_is_its_python_to_the_bit(rover):
     readings: a stale compile cache or a compiler that rounds differently fails here."""
     geometry = RoverGeometry.from_urdf(urdf_path(rover))
     kinematics = PlanarKinematics(geometry)
-    compiled, python = ContactAngleEstimator(geometry), ContactAngleEstimator(geometry)
+    compiled, python = ContactAngleEstimator(geometry, 0.05), ContactAngleEstimator(geometry, 0.05)
     joints = len(geometry.suspension_joints)
     noise = np.random.default_rng(0)
     for t in np.arange(0.0, 6.0, 0.05):
@@ -155,8 +272,9 @@ def test_the_compiled_update_is_its_python_to_the_bit(rover):
         motors = motors * (1.0 + noise.normal(0.0, 0.2, 6))  # some ticks slip past the gate
         expected = compiled.update(pitch, pitch_rate, angles, rates, motors)
         estimator_module._update.py_func(
-            python._nodes, python._ends, python._chains, python._wheels, python.radius, pitch,
-            pitch_rate, angles, rates, motors, python._velocity, python.contact_angles)
+            python._nodes, python._ends, python._chains, python._wheels, python.radius,
+            python.dt, python.max_motor_speed, pitch, pitch_rate, angles, rates, motors,
+            python._state, python.contact_angles)
         np.testing.assert_array_equal(python.contact_angles, expected)
     assert estimator_module._update.is_compiled == HAVE_NUMBA  # compared: numba's, and Python
 
@@ -187,7 +305,7 @@ def test_without_numba_the_update_runs_as_python():
 
 def test_readings_of_the_wrong_length_are_refused():
     geometry = RoverGeometry.from_urdf(urdf_path("crab"))
-    estimator = ContactAngleEstimator(geometry)
+    estimator = ContactAngleEstimator(geometry, 0.05)
     joints = len(geometry.suspension_joints)
     with pytest.raises(ValueError, match="suspension angles"):
         estimator.update(0.0, 0.0, np.zeros(joints - 1), np.zeros(joints), np.ones(6))
@@ -206,7 +324,7 @@ def test_compiling_writes_nothing_into_the_package(tmp_path):
         from smac_gym.rover.assets import urdf_path
         from smac_gym.rover.geometry import RoverGeometry
         from smac_gym.traction import estimator
-        e = estimator.ContactAngleEstimator(RoverGeometry.from_urdf(urdf_path("crab")))
+        e = estimator.ContactAngleEstimator(RoverGeometry.from_urdf(urdf_path("crab")), 0.05)
         n = len(e.geometry.suspension_joints)
         e.update(0.01, 0.0, np.zeros(n), np.zeros(n), np.ones(6))
         assert estimator._update.is_compiled

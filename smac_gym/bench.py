@@ -23,8 +23,11 @@ ratios, machines are noisy):
   ≤ 50 µs), ``contact_angle_control_us`` the rest of `ContactAnglePolicy`'s
   tick (its controller); ``crab_contact_angle_update_us`` the same update on
   the CRAB, whose rolling rear bogie needs 3-D kinematics (target ≤ 50 µs);
-  ``contact_angle_over_smac_update`` the rocker-bogie's update over SMAC's, the
-  same run's ratio (the machine's speed cancels);
+  ``contact_angle_over_smac_update`` (and ``crab_…``) the update over SMAC's, the
+  same run's ratio (the machine's speed cancels; target ≤ 0.25);
+  ``contact_angle_python_update_us`` the same update run as Python (what runs
+  without numba) on the same readings, and its ratios over SMAC's,
+  ``contact_angle_python_over_smac_update`` and ``crab_…`` (target ≤ 0.25);
 * ``sand_env_steps_per_s``, ``sand_over_rigid_env_step`` and
   ``sand_real_time_factor``: ``env.step`` on the ``hill`` course on sand (the
   soil model at every physics step), blocks alternating with the same step on
@@ -68,6 +71,8 @@ from smac_gym.rover.ground import Ground
 from smac_gym.rover.sim import SIM_HZ, RoverSim
 from smac_gym.rover.terrain import COURSE_X, RESOLUTION, Terrain
 from smac_gym.rover.world import TRACK_COLUMN_SPACING, TRACK_COLUMNS
+from smac_gym.traction import estimator as traction_estimator
+from smac_gym.traction.estimator import ContactAngleEstimator
 
 
 def _time_steps(env: gym.Env, blocks: int) -> tuple[float, float]:
@@ -154,21 +159,33 @@ def _time_smac(env: gym.Env, episodes: int = 3) -> tuple[float, float]:
     return 1e6 * statistics.median(updates), 1e6 * statistics.median(controls)
 
 
-def _time_contact_angles(env_id: str, episodes: int = 3) -> tuple[float, float]:
-    """Median µs of the contact-angle estimator's update and of the rest of
-    `ContactAnglePolicy.predict` (its controller), timed inside traverses of the step."""
+def _time_contact_angles(env_id: str, episodes: int = 3) -> tuple[float, float, float]:
+    """Median µs of the contact-angle estimator's update, of the rest of
+    `ContactAnglePolicy.predict` (its controller), and of the same update run as
+    Python (``_update.py_func``, what runs without numba) on the same readings by a
+    second estimator, timed inside traverses of the step."""
     env = gym.make(env_id, terrain="step")
     policy = ContactAnglePolicy(env)
-    estimator_update = policy.estimator.update
-    updates, predicts = [], []
+    estimator = policy.estimator
+    shadow = ContactAngleEstimator(estimator.geometry, estimator.dt, estimator.max_motor_speed)
+    estimator_update = estimator.update
+    updates, predicts, pythons = [], [], []
 
     def timed_update(*args: Any) -> Any:
         start = time.perf_counter()
         estimate = estimator_update(*args)
         updates.append(time.perf_counter() - start)
+        compiled = traction_estimator._update
+        traction_estimator._update = compiled.py_func  # what `update` calls, for this call
+        try:
+            start = time.perf_counter()
+            shadow.update(*args)
+            pythons.append(time.perf_counter() - start)
+        finally:
+            traction_estimator._update = compiled
         return estimate
 
-    policy.estimator.update = timed_update  # type: ignore[method-assign]
+    estimator.update = timed_update  # type: ignore[method-assign]
     for seed in range(episodes):
         observation, _ = env.reset(seed=seed)
         while True:
@@ -179,8 +196,8 @@ def _time_contact_angles(env_id: str, episodes: int = 3) -> tuple[float, float]:
             if terminated or truncated:
                 break
     env.close()
-    update = statistics.median(updates)
-    return 1e6 * update, 1e6 * (statistics.median(predicts) - update)
+    update, python = statistics.median(updates), statistics.median(pythons)
+    return 1e6 * update, 1e6 * (statistics.median(predicts) - update - python), 1e6 * python
 
 
 def run(blocks: int = 2000, resets: int = 200) -> dict[str, Any]:
@@ -190,8 +207,9 @@ def run(blocks: int = 2000, resets: int = 200) -> dict[str, Any]:
     _time_steps(env, blocks=100)  # warm up
     env_step, physics_step = _time_steps(env, blocks)
     smac_update, smac_control = _time_smac(env)
-    contact_update, contact_control = _time_contact_angles("smac_gym/RockerBogie-v0")
-    crab_contact_update, _ = _time_contact_angles("smac_gym/Crab-v0")
+    contact_update, contact_control, python_update = _time_contact_angles(
+        "smac_gym/RockerBogie-v0")
+    crab_contact_update, _, crab_python_update = _time_contact_angles("smac_gym/Crab-v0")
     # on the hill, which the rover crosses on both grounds (on sand the step is a
     # rigid ledge it stays stuck at)
     rigid = gym.make("smac_gym/RockerBogie-v0", terrain="hill")
@@ -215,6 +233,10 @@ def run(blocks: int = 2000, resets: int = 200) -> dict[str, Any]:
         "contact_angle_control_us": round(contact_control, 1),
         "crab_contact_angle_update_us": round(crab_contact_update, 1),
         "contact_angle_over_smac_update": round(contact_update / smac_update, 3),
+        "crab_contact_angle_over_smac_update": round(crab_contact_update / smac_update, 3),
+        "contact_angle_python_update_us": round(python_update, 1),
+        "contact_angle_python_over_smac_update": round(python_update / smac_update, 3),
+        "crab_contact_angle_python_over_smac_update": round(crab_python_update / smac_update, 3),
         "sand_env_steps_per_s": round(1.0 / sand_step, 1),
         "sand_over_rigid_env_step": round(sand_step / rigid_step, 3),
         "sand_real_time_factor": round(rover.dt / sand_step, 2),
@@ -278,6 +300,10 @@ TARGETS: dict[str, tuple[str, float]] = {
     "reset_ms": ("<=", 5.0), "smac_update_us": ("<=", 100.0),
     "smac_share_of_env_step": ("<=", 0.05),
     "contact_angle_update_us": ("<=", 50.0), "crab_contact_angle_update_us": ("<=", 50.0),
+    "contact_angle_over_smac_update": ("<=", 0.25),
+    "crab_contact_angle_over_smac_update": ("<=", 0.25),
+    "contact_angle_python_over_smac_update": ("<=", 0.25),
+    "crab_contact_angle_python_over_smac_update": ("<=", 0.25),
     "sand_over_rigid_env_step": ("<=", 1.3), "sand_real_time_factor": (">=", 12.0),
 }
 

@@ -18,11 +18,14 @@ def test_bench_prints_one_json_object_last_and_writes_its_run_folder(capsys, tmp
     for key in ("physics_steps_per_s", "env_steps_per_s", "substeps", "real_time_factor",
                 "reset_ms", "reset_new_terrain_ms", "smac_update_us", "smac_share_of_env_step",
                 "contact_angle_update_us", "crab_contact_angle_update_us",
-                "contact_angle_over_smac_update"):
+                "contact_angle_over_smac_update", "contact_angle_python_update_us",
+                "contact_angle_python_over_smac_update"):
         assert figures[key] > 0, key
     assert figures["substeps"] == 24  # 480 Hz physics under 20 Hz control
     assert figures["contact_angle_over_smac_update"] == pytest.approx(
         figures["contact_angle_update_us"] / figures["smac_update_us"], abs=2e-3)
+    assert figures["contact_angle_python_over_smac_update"] == pytest.approx(
+        figures["contact_angle_python_update_us"] / figures["smac_update_us"], abs=2e-3)
 
 
 def test_missed_targets_are_named():

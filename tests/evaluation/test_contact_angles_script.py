@@ -13,9 +13,6 @@ pytestmark = [pytest.mark.integration, pytest.mark.slow]  # about half a minute
 SCRIPT = Path(__file__).resolve().parents[2] / "baselines" / "contact_angles.py"
 
 
-@pytest.mark.xfail(strict=True, reason="on the finite-stiffness servos (issue 29) the estimate "
-                   "with exact sensors reads 11° RMSE on the hill for seed 1 and a standing rover "
-                   "creeps, which the estimator reads as motion: the estimator's issue (32)")
 def test_the_estimate_is_good_while_moving_and_blind_after_a_cold_start(tmp_path):
     result = subprocess.run([sys.executable, str(SCRIPT), "--rovers", "rocker_bogie",
                              "--seeds", "2", "--out", str(tmp_path)],

@@ -2,6 +2,7 @@
 
 import math
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
@@ -58,11 +59,21 @@ def _drive(env, policy, corrupt, ticks):
     return np.array(actions)
 
 
+@pytest.fixture(scope="module")
+def clean_actions():
+    """The actions on clean readings, once for the faults below."""
+    env = gym.make("smac_gym/RockerBogie-v0", terrain="smooth_step", friction="high")
+    try:
+        return _drive(env, ContactAnglePolicy(env), lambda tick, observation: observation, 160)
+    finally:
+        env.close()
+
+
 @pytest.mark.integration  # a part of a traverse, several times over
 @pytest.mark.parametrize("fault", ["inf wheel speed once", "NaN pitch every 10th",
                                    "NaN suspension angle every 10th", "pitch +10 rad once",
                                    "suspension angle +1 rad once", "all NaN every 10th"])
-def test_impossible_readings_never_reach_the_actions(make_env, fault):
+def test_impossible_readings_never_reach_the_actions(make_env, clean_actions, fault):
     """Each fault found by fuzzing the earlier policy (one inf wheel speed left every later
     action NaN; NaN readings gave NaN actions); a glitch leaves no lasting trace either."""
     env = make_env(terrain="smooth_step", friction="high")
@@ -86,9 +97,8 @@ def test_impossible_readings_never_reach_the_actions(make_env, fault):
         return observation
 
     policy = ContactAnglePolicy(env)
-    clean = _drive(env, ContactAnglePolicy(env), lambda tick, observation: observation, 160)
     faulty = _drive(env, policy, corrupt, 160)
     assert np.all(np.isfinite(faulty))
     assert np.all(np.isfinite(policy.contact_angles))
     if "once" in fault:  # 40 ticks (2 s) after the glitch, driving as without it
-        np.testing.assert_allclose(faulty[100:], clean[100:], atol=0.05)
+        np.testing.assert_allclose(faulty[100:], clean_actions[100:], atol=0.05)

@@ -32,12 +32,9 @@ from smac_gym.policies.base import (
 from smac_gym.policies.classical import MAX_ROLL_FACTOR
 from smac_gym.rover.geometry import SIDES, WHEEL_ORDER, side_wheels
 from smac_gym.rover.kinematics import PlanarKinematics
+from smac_gym.rover.sensors import MAX_JOINT_ANGLE, MAX_PITCH
 from smac_gym.traction.controller import side_wheel_speeds
-from smac_gym.traction.estimator import (
-    MAX_JOINT_ANGLE,
-    MAX_PITCH,
-    ContactAngleEstimator,
-)
+from smac_gym.traction.estimator import ContactAngleEstimator
 
 #: Share of the way the controller's contact angles move to the estimator's each
 #: tick (a first-order low-pass): sensor noise reaches the estimate through the

@@ -35,6 +35,10 @@ from numpy.typing import NDArray
 from smac_gym.rover.checks import real
 from smac_gym.rover.state import GRAVITY, RoverState
 
+#: The range of a plausible pitch reading (an AHRS gives ±90°) and suspension angle
+#: reading (rad): the estimators drop a reading beyond them as impossible.
+MAX_PITCH = math.pi / 2
+MAX_JOINT_ANGLE = math.pi
 #: The largest noise σ a `NoiseModel` takes (rad, rad/s or m/s²), and the largest
 #: ``sensor_noise`` scale: their product stays far inside float32's range.
 MAX_NOISE_STD = 1e3

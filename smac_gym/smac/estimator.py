@@ -41,12 +41,10 @@ from numpy.typing import NDArray
 
 from smac_gym.rover.geometry import SIDES, WHEEL_ORDER
 from smac_gym.rover.kinematics import SuspensionKinematics, Vec2
+from smac_gym.rover.sensors import MAX_JOINT_ANGLE, MAX_PITCH
 from smac_gym.smac.localization import MarkovLocalizer, sensor_log_likelihood
 from smac_gym.smac.terrain_profile import TerrainProfile
 
-#: The range of a plausible pitch reading (an AHRS gives ±90°) and suspension angle, rad.
-MAX_PITCH = math.pi / 2
-MAX_JOINT_ANGLE = math.pi
 #: Implausible encoder readings in a row after which the encoder is re-anchored.
 RESYNC_TICKS = 5
 

@@ -63,6 +63,7 @@ from smac_gym.rover.kinematics import (
     centre_rates,
     rotate,
 )
+from smac_gym.rover.sensors import MAX_JOINT_ANGLE, MAX_PITCH
 
 #: Below this mean rim speed of the wheels (m/s) the rover is at rest: its contact
 #: angles are not observable and the last estimate is held.
@@ -86,11 +87,12 @@ SLIP_GATE = 0.3
 #: Gauss–Newton iterations per fit, at most.
 ITERATIONS = 8
 #: Pitch and suspension rates beyond this are glitches, rad/s: half a radian in a
-#: 20 Hz tick, several times what a rover at walking speed turns on a step.
+#: 20 Hz tick, over five times the fastest either rover turns on the sharp step and
+#: the random courses (1.8 rad/s at the default noise).
 MAX_RATE = 10.0
-#: The range of a plausible pitch reading (an AHRS gives ±90°) and suspension angle, rad.
-MAX_PITCH = math.pi / 2
-MAX_JOINT_ANGLE = math.pi
+#: A motor speed reading beyond this is impossible whatever the motor, rad/s (about
+#: 10 000 rpm at the wheel): the estimator's limit where none is given.
+MAX_MOTOR_SPEED = 1e3
 #: `_update`'s outcome, bits: the wheels were fitted; the attitude, the suspension
 #: readings were dropped (the tick with them); a motor speed was (its wheel left out).
 FITTED, ATTITUDE, SUSPENSION, MOTOR = 1, 2, 4, 8
@@ -107,7 +109,7 @@ class ContactAngleEstimator:
         dt: the time between updates, s (the control period): the filter's process noise
             grows with it.
         max_motor_speed: rad/s; a motor speed reading beyond it is a glitch and that wheel
-            is left out of the tick.  None: only non-finite readings are.
+            is left out of the tick.  None: `MAX_MOTOR_SPEED`.
     """
 
     def __init__(self, geometry: RoverGeometry, dt: float,
@@ -118,7 +120,8 @@ class ContactAngleEstimator:
         self.kinematics = PlanarKinematics(geometry)
         self.radius = geometry.wheel_radius
         self.dt = dt
-        self.max_motor_speed = math.inf if max_motor_speed is None else float(max_motor_speed)
+        self.max_motor_speed = (MAX_MOTOR_SPEED if max_motor_speed is None
+                                else float(max_motor_speed))
         self._joints = (len(geometry.suspension_joints),)  # the angles' shape
         # both sides' `RatePlan`s stacked (the node trees padded to one length with nodes
         # no wheel ends at), and each side's wheels in `WHEEL_ORDER`: arrays, for `_update`

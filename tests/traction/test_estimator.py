@@ -158,14 +158,17 @@ def test_an_impossible_motor_speed_leaves_its_wheel_out(reading):
     assert estimator.dropped == ("motor",) and estimator.fitted
 
 
-def test_without_a_motor_limit_a_huge_motor_speed_is_a_slip_not_an_error():
+def test_without_a_given_motor_limit_a_huge_motor_speed_is_still_dropped():
+    """The default limit (`MAX_MOTOR_SPEED`): a first reading of 1e160 rad/s seeded the
+    filter's velocity with 1e158 m/s, which no later tick could pull back."""
     geometry = RoverGeometry.from_urdf(urdf_path("crab"))
     estimator = ContactAngleEstimator(geometry, 0.05)  # no max_motor_speed
     joints = len(geometry.suspension_joints)
-    for huge in (1e160, 1e300):
-        estimate = estimator.update(0.0, 0.0, np.zeros(joints), np.zeros(joints),
-                                    [huge, 1.875, 1.875, 1.875, 1.875, 1.875])
-        assert np.all(np.isfinite(estimate)) and np.all(np.isfinite(estimator.body_velocity))
+    for huge in (1e160, 1e300, math.inf):
+        estimator.update(0.0, 0.0, np.zeros(joints), np.zeros(joints),
+                         [huge, 1.875, 1.875, 1.875, 1.875, 1.875])
+        assert estimator.dropped == ("motor",) and estimator.fitted
+        np.testing.assert_allclose(estimator.body_velocity, [0.15, 0.0], atol=1e-9)
 
 
 def test_a_lost_solve_is_reported_as_not_fitting():

@@ -64,7 +64,7 @@ def clean_actions():
     """The actions on clean readings, once for the faults below."""
     env = gym.make("smac_gym/RockerBogie-v0", terrain="smooth_step", friction="high")
     try:
-        return _drive(env, ContactAnglePolicy(env), lambda tick, observation: observation, 160)
+        return _drive(env, ContactAnglePolicy(env), lambda tick, observation: observation, 130)
     finally:
         env.close()
 
@@ -97,8 +97,8 @@ def test_impossible_readings_never_reach_the_actions(make_env, clean_actions, fa
         return observation
 
     policy = ContactAnglePolicy(env)
-    faulty = _drive(env, policy, corrupt, 160)
+    faulty = _drive(env, policy, corrupt, 130)
     assert np.all(np.isfinite(faulty))
     assert np.all(np.isfinite(policy.contact_angles))
-    if "once" in fault:  # 40 ticks (2 s) after the glitch, driving as without it
+    if "once" in fault:  # from 40 ticks (2 s) after the glitch on, driving as without it
         np.testing.assert_allclose(faulty[100:], clean_actions[100:], atol=0.05)

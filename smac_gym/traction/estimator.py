@@ -284,7 +284,8 @@ def _update(nodes: NDArray[np.float64], ends: NDArray[np.int64], chains: NDArray
 
 def _aged(i11: float, i12: float, i22: float, q: float) -> tuple[float, float, float]:
     """The information matrix of a covariance grown by ``q`` (m²/s²) on both axes:
-    (I⁻¹ + q·1)⁻¹, for a 2×2 information I = [[i11, i12], [i12, i22]]."""
+    (I⁻¹ + q·E)⁻¹, E the 2×2 identity, for an information I = [[i11, i12], [i12, i22]]
+    (positive definite, so both inverses exist)."""
     det = i11 * i22 - i12 * i12
     p11, p12, p22 = i22 / det + q, -i12 / det, i11 / det + q
     det = p11 * p22 - p12 * p12

@@ -374,7 +374,7 @@ def _solve(rates: NDArray[np.float64], rims: NDArray[np.float64], use: NDArray[n
             total += abs(rims[w])
             count += 1
     gate = SLIP_GATE * total / count
-    for attempt in range(2):
+    for attempt in range(2):  # the fit, and the refit without the slipping wheels
         if not _fit(rates, rims, use, prior_x, prior_z, i11, i12, i22, normal_x, normal_z,
                     axis_weight, solution):
             return False
@@ -382,16 +382,11 @@ def _solve(rates: NDArray[np.float64], rims: NDArray[np.float64], use: NDArray[n
         slipping = 0
         for w in range(6):
             if use[w] and abs(_length(vx + rates[w, 0], vz + rates[w, 1]) - abs(rims[w])) > gate:
+                use[w] = False
                 slipping += 1
         if slipping == 0:
             return True
-        if attempt == 1:
-            return False
-        for w in range(6):
-            if use[w] and abs(_length(vx + rates[w, 0], vz + rates[w, 1]) - abs(rims[w])) > gate:
-                use[w] = False
-                count -= 1
-        if count < 2:
+        if attempt == 1 or count - slipping < 2:
             return False
     return False
 

@@ -19,6 +19,7 @@ from smac_gym.rover.geometry import WHEEL_ORDER, RoverGeometry
 from smac_gym.rover.ground import GROUND_PRESETS, Ground
 from smac_gym.rover.soil import SOIL_PRESETS, Soil
 from smac_gym.rover.terrain import PRESETS, Terrain
+from smac_gym.rover.wheel import Wheel
 
 __version__ = "0.1.0"
 
@@ -54,4 +55,5 @@ __all__ = [
     "RoverGeometry",
     "Soil",
     "Terrain",
+    "Wheel",
 ]

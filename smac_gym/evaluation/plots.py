@@ -219,3 +219,33 @@ def contact_angles(series: dict[str, Any], path: Path, title: str = "") -> Path:
     if title:
         axes[0].set_title(title, fontsize=10)
     return _save(fig, path)
+
+
+def soil_fit(measurements: Any, fit: Any, path: Path) -> Path:
+    """Pull, sinkage and torque against slip: the measurements, the starting soil's model,
+    the fitted one and its leave-one-slip-out predictions (`smac_gym.single_wheel.fit`)."""
+    panels = (("drawbar_pull", "drawbar pull (N)", 1.0), ("sinkage", "sinkage (mm)", 1000.0),
+              ("torque", "driving torque (N·m)", 1.0))
+    fig, axes = plt.subplots(1, 3, figsize=(11, 3.3))
+    for rows in measurements.groups():
+        order = rows[np.argsort(measurements.slip[rows])]
+        slip = measurements.slip[order]
+        for ax, (key, label, scale) in zip(axes, panels, strict=True):
+            ax.errorbar(slip, scale * measurements.values[key][order],
+                        yerr=scale * measurements.std[key][order], fmt="s", color="tab:red",
+                        ms=4, capsize=2, label="measured")
+            ax.plot(slip, scale * fit.predicted_before[key][order], "--", color="tab:gray",
+                    label="published soil")
+            ax.plot(slip, scale * fit.predicted_after[key][order], "-", color="tab:blue",
+                    label="fitted")
+            if fit.cross_validated:
+                ax.plot(slip, scale * fit.cross_validated[key][order], "x", color="tab:green",
+                        label="leave-one-slip-out")
+            ax.set_xlabel("slip ratio")
+            ax.set_ylabel(label)
+            ax.grid(alpha=0.3)
+    handles, labels = axes[0].get_legend_handles_labels()
+    unique = dict(zip(labels, handles, strict=True))
+    axes[0].legend(unique.values(), unique.keys(), fontsize=7)
+    fig.suptitle(f"Soil fit: {fit.start.name} to {Path(measurements.source).name}", fontsize=9)
+    return _save(fig, path)

@@ -46,15 +46,20 @@ names the sources); ``docs/soil.md`` has the validation.
 
 from __future__ import annotations
 
+import dataclasses
+import json
 import math
+import os
 import sys
 from collections import OrderedDict
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from smac_gym.rover.checks import real
+from smac_gym.rover.wheel import Wheel
 
 #: Points on the contact arc for the stress integrals.
 N_ARC = 48
@@ -107,6 +112,16 @@ class Soil:
             as in Chrono's SCM demos: stiff, so a rut keeps its depth).
         damping: vertical damping of the contact, Pa·s/m (3·10⁴, as in
             Chrono's SCM demos): dissipates the wheel's bounce on the soil.
+        max_stress_angle: (c₁, c₂) of the angle of maximum normal stress,
+            θ_m = (c₁ + c₂·|s|)·θ₁ (default `THETA_M`, Ishigami et al. 2007);
+            c₁, c₂ ≥ 0, c₁ + c₂ ≤ 1.
+        slip_sinkage: a, the weight of the slip in Lyasko's slip-sinkage ratio
+            (1 + a·|s|)/(1 − a·|s|/2) (1: Lyasko's theory; in [0, 1.9]).
+        rim_friction_angle: δ, degrees, the friction angle of the shear between a
+            smooth rim and the soil (soil on metal), which is lower than the
+            soil's internal φ (soil on soil; soil–metal friction is commonly
+            one half to three quarters of it); ``None``: φ.  Grousers shear the
+            soil on soil at their tips, at φ (`smac_gym.rover.wheel`).
         source: where the values come from.
 
     Raises:
@@ -124,6 +139,9 @@ class Soil:
     shear_modulus: float
     elastic_modulus: float = 2e8
     damping: float = 3e4
+    max_stress_angle: tuple[float, float] = THETA_M
+    slip_sinkage: float = 1.0
+    rim_friction_angle: float | None = None
     source: str = ""
 
     def __post_init__(self) -> None:
@@ -134,10 +152,64 @@ class Soil:
             real(where + field, getattr(self, field), 0.0, 1e15, low_open=low_open)
         real(where + "friction_angle (degrees)", self.friction_angle, 0.0, 90.0,
              high_open=True)
+        if not (isinstance(self.max_stress_angle, tuple) and len(self.max_stress_angle) == 2):
+            raise TypeError(f"{where}max_stress_angle must be a tuple (c1, c2), got "
+                            f"{self.max_stress_angle!r}")
+        c1, c2 = (real(where + f"max_stress_angle c{k + 1}", c, 0.0, 1.0, low_open=False)
+                  for k, c in enumerate(self.max_stress_angle))
+        if c1 + c2 > 1.0:
+            raise ValueError(f"{where}max_stress_angle c1 + c2 must be at most 1 (θ_m within "
+                             f"the arc at full slip), got {c1} + {c2}")
+        real(where + "slip_sinkage", self.slip_sinkage, 0.0, 1.9, low_open=False)
+        if self.rim_friction_angle is not None:
+            real(where + "rim_friction_angle (degrees)", self.rim_friction_angle, 0.0, 90.0,
+                 high_open=True)
 
     def bekker_modulus(self, width: float) -> float:
         """k_c/b + k_φ for a wheel ``width`` m wide, N/m^(n+2)."""
         return self.k_c / width + self.k_phi
+
+    @property
+    def rim_friction(self) -> float:
+        """tan δ: the friction coefficient of the shear at a smooth rim."""
+        angle = self.friction_angle if self.rim_friction_angle is None else self.rim_friction_angle
+        return math.tan(math.radians(angle))
+
+    def to_dict(self) -> dict[str, object]:
+        """The parameters by field name (JSON-ready: the tuple as a list)."""
+        values = dataclasses.asdict(self)
+        values["max_stress_angle"] = list(self.max_stress_angle)
+        return values
+
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Write the parameters to ``path`` as JSON (read back by `Soil.load`)."""
+        Path(path).write_text(json.dumps(self.to_dict(), indent=1) + "\n")
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> Soil:
+        """A soil from a JSON file of its parameters (`save`, or ``--fit``'s ``soil.json``).
+
+        Raises:
+            ValueError: not a JSON object, an unknown or missing field, or a value
+                the soil refuses (the message names it).
+        """
+        try:
+            values = json.loads(Path(path).read_text())
+        except json.JSONDecodeError as error:
+            raise ValueError(f"{path}: not JSON ({error})") from None
+        if not isinstance(values, dict):
+            raise ValueError(f"{path}: a soil is a JSON object of its parameters")
+        fields = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(values) - fields)
+        if unknown:
+            raise ValueError(f"{path}: unknown soil fields {unknown}; valid: "
+                             f"{', '.join(sorted(fields))}")
+        if isinstance(values.get("max_stress_angle"), list):
+            values["max_stress_angle"] = tuple(values["max_stress_angle"])
+        try:
+            return cls(**values)
+        except TypeError as error:
+            raise ValueError(f"{path}: {error}") from None
 
 
 #: The soils of the reference data (``docs/soil.md``).  Janosi K of the sands: 1 cm,
@@ -188,9 +260,10 @@ def _entry_angle(r: float, penetration: NDArray) -> NDArray[np.float64]:
     return np.arccos(1.0 - np.minimum(penetration, r) / r)
 
 
-def slip_sinkage_factor(slip: ArrayLike) -> NDArray[np.float64]:
-    """Lyasko's ratio of total to compressive sinkage, (1 + |s|)/(1 − |s|/2), for |s| ≤ 1."""
-    s = np.minimum(np.abs(np.asarray(slip, dtype=np.float64)), 1.0)
+def slip_sinkage_factor(slip: ArrayLike, coefficient: float = 1.0) -> NDArray[np.float64]:
+    """Lyasko's ratio of total to compressive sinkage, (1 + a·|s|)/(1 − a·|s|/2), for |s| ≤ 1
+    (a: `Soil.slip_sinkage`, 1 in Lyasko's theory)."""
+    s = coefficient * np.minimum(np.abs(np.asarray(slip, dtype=np.float64)), 1.0)
     return (1.0 + s) / (1.0 - 0.5 * s)
 
 
@@ -209,6 +282,9 @@ def wheel_soil_forces(
     lateral_slip: ArrayLike = 0.0,
     motion: ArrayLike = 1.0,
     rolling: ArrayLike = 1.0,
+    *,
+    grouser_height: float = 0.0,
+    grousers: int = 0,
 ) -> WheelSoilForces:
     """The Wong–Reece wheel–soil forces for wheels at given sinkages and slips.
 
@@ -229,15 +305,18 @@ def wheel_soil_forces(
         rolling: 0 at rest … 1 travelling: scales the compaction resistance
             (the horizontal part of the normal stress, the work of pressing new
             soil ahead of the wheel).
+        grouser_height, grousers: the wheel's grousers, m and a count (`Wheel`;
+            0, 0: smooth).
 
     Returns:
         `WheelSoilForces`, each an array broadcast from the inputs.
 
     Raises:
-        ValueError: a radius or width that is not positive.
+        ValueError: a radius or width that is not positive, grousers `Wheel` refuses.
     """
     r = real("wheel radius (m)", radius, 0.0)
     b = real("wheel width (m)", width, 0.0)
+    wheel = Wheel(r, b, grouser_height, grousers)
     arrays = np.broadcast_arrays(*(np.asarray(a, dtype=np.float64) for a in (
         sinkage, slip, rut_depth, lateral_slip, motion, rolling)))
     shape = arrays[0].shape
@@ -245,7 +324,7 @@ def wheel_soil_forces(
     z = np.minimum(np.maximum(z, 0.0), MAX_SINKAGE * r)
     s = np.minimum(np.maximum(s, -1.0), 1.0)
     d = np.minimum(np.maximum(d, 0.0), z)
-    integrals = _arc_integrals(soil, r, b, z, s, d)
+    integrals = _arc_integrals(soil, r, b, z, s, d, wheel)
     theta_e = _entry_angle(r, z - d)
     forces = _assemble(soil, r, integrals, theta_e, lat, m, roll)
     return WheelSoilForces(*(np.reshape(f, shape) for f in (
@@ -253,15 +332,17 @@ def wheel_soil_forces(
 
 
 def _arc_integrals(soil: Soil, r: float, b: float, z: NDArray, s: NDArray,
-                   d: NDArray) -> NDArray[np.float64]:
+                   d: NDArray, wheel: Wheel | None = None) -> NDArray[np.float64]:
     """The stress integrals over the contact arc, (6, wheels), for 0 ≤ d ≤ z ≤ r, |s| ≤ 1.
 
     Rows: r·b∫σ cos θ, r·b∫τ sin θ, r·b∫σ sin θ, r·b∫τ cos θ, r²·b∫τ (the
-    shear's torque) and r·b∫(c + σ tan φ) (the arc's shear strength), in N or N·m.
+    shear's torque) and r·b∫(c + σ tan φ) (the arc's shear strength), in N or N·m; with a
+    grousered ``wheel``, the shear's rows on the cylinder through the grouser tips.
     """
     theta_e = _entry_angle(r, z - d)  # where the rim meets the soil it touches (a rut's floor)
     abs_s = np.abs(s)
-    theta_m = (THETA_M[0] + THETA_M[1] * abs_s) * theta_e
+    c1, c2 = soil.max_stress_angle
+    theta_m = (c1 + c2 * abs_s) * theta_e
     theta = np.multiply.outer(theta_e, _U)  # (wheels, N_ARC): bottom (0) to entry
     # Wong–Reece: the rear region θ < θ_m carries the stress of the front angle
     # θ_e − θ·(θ_e − θ_m)/θ_m, which is the larger of the two angles there
@@ -269,17 +350,37 @@ def _arc_integrals(soil: Soil, r: float, b: float, z: NDArray, s: NDArray,
     # the rim's depth below the undisturbed surface, m
     depth = np.maximum(z[:, None] - r * (1.0 - np.cos(np.maximum(theta, mirror))), 0.0)
     # Lyasko: only the compressive part of the sinkage loads the soil
-    compression = depth * ((1.0 - 0.5 * abs_s) / (1.0 + abs_s))[:, None]
+    slipped = soil.slip_sinkage * abs_s
+    compression = depth * ((1.0 - 0.5 * slipped) / (1.0 + slipped))[:, None]
     sigma = soil.bekker_modulus(b) * compression ** soil.n
     if d.any():  # reloading a rut: the stiff elastic line up to the plastic depth
         sigma = np.minimum(sigma, soil.elastic_modulus * np.maximum(depth - d[:, None], 0.0))
     sin = np.sin(theta)
-    j = r * ((theta_e[:, None] - theta) - (1.0 - s)[:, None] * (np.sin(theta_e)[:, None] - sin))
-    tan_phi = math.tan(math.radians(soil.friction_angle))
-    strength = (sigma > 0.0) * (soil.cohesion + sigma * tan_phi)  # no stress, no contact
-    tau = strength * np.sign(j) * -np.expm1(np.abs(j) * (-1.0 / soil.shear_modulus))
     cos = np.cos(theta)
-    integrands = np.stack([sigma * cos, tau * sin, sigma * sin, tau * cos, r * tau, strength])
+    if wheel is None or wheel.smooth:
+        # no stress, no contact
+        strength = (sigma > 0.0) * (soil.cohesion + sigma * soil.rim_friction)
+        j = r * ((theta_e[:, None] - theta)
+                 - (1.0 - s)[:, None] * (np.sin(theta_e)[:, None] - sin))
+        tau = strength * np.sign(j) * -np.expm1(np.abs(j) * (-1.0 / soil.shear_modulus))
+        integrands = np.stack([sigma * cos, tau * sin, sigma * sin, tau * cos, r * tau,
+                               strength])
+        return (integrands @ _W) * (r * b * theta_e)
+    # grousers (`smac_gym.rover.wheel`): the shear on the cylinder through their tips, radius
+    # r_s: a tip at angle θ has slid r_s·(θ₁ − θ) − r·(1 − s)·(sin θ₁ − sin θ) (the wheel
+    # centre travels at r·ω·(1 − s)), on the area r_s·b·dθ, with the lever arm r_s; soil
+    # on soil (φ) where a grouser is engaged, on the rim (δ) for the rest
+    engaged = wheel.engaged(theta_e)[:, None]
+    rs = wheel.radius + engaged * wheel.grouser_height
+    friction = engaged * math.tan(math.radians(soil.friction_angle)) + (
+        1.0 - engaged) * soil.rim_friction
+    strength = (sigma > 0.0) * (soil.cohesion + sigma * friction)
+    j = rs * (theta_e[:, None] - theta) - (r * (1.0 - s))[:, None] * (
+        np.sin(theta_e)[:, None] - sin)
+    tau = strength * np.sign(j) * -np.expm1(np.abs(j) * (-1.0 / soil.shear_modulus))
+    area = rs / r
+    integrands = np.stack([sigma * cos, area * tau * sin, sigma * sin, area * tau * cos,
+                           area * rs * tau, area * strength])
     return (integrands @ _W) * (r * b * theta_e)
 
 
@@ -297,9 +398,11 @@ def _peak_stress(soil: Soil, r: float, b: float, z: ArrayLike, s: ArrayLike,
     """The normal stress at the angle of maximum stress θ_m, Pa."""
     z, s, d = (np.asarray(a, dtype=np.float64) for a in (z, s, d))
     theta_e = _entry_angle(r, z - d)
-    theta_m = (THETA_M[0] + THETA_M[1] * np.abs(s)) * theta_e
+    c1, c2 = soil.max_stress_angle
+    theta_m = (c1 + c2 * np.abs(s)) * theta_e
     depth = np.maximum(r * np.cos(theta_m) - (r - z), 0.0)
-    bekker = soil.bekker_modulus(b) * (depth / slip_sinkage_factor(s)) ** soil.n
+    bekker = soil.bekker_modulus(b) * (depth / slip_sinkage_factor(s, soil.slip_sinkage)
+                                       ) ** soil.n
     return np.minimum(bekker, soil.elastic_modulus * np.maximum(depth - d, 0.0))
 
 
@@ -322,15 +425,18 @@ class SoilTable:
     Args:
         soil: the soil.
         radius, width: the wheel's, m.
+        grouser_height, grousers: its grousers, m and a count (`Wheel`; 0, 0: smooth).
 
     Raises:
-        ValueError: a radius or width that is not positive.
+        ValueError: a radius or width that is not positive, grousers `Wheel` refuses.
     """
 
-    def __init__(self, soil: Soil, radius: float, width: float) -> None:
+    def __init__(self, soil: Soil, radius: float, width: float, *,
+                 grouser_height: float = 0.0, grousers: int = 0) -> None:
         self.soil = soil
         self.radius = real("wheel radius (m)", radius, 0.0)
         self.width = real("wheel width (m)", width, 0.0)
+        self.wheel = Wheel(self.radius, self.width, grouser_height, grousers)
         r = self.radius
         deepest = MAX_SINKAGE * r
         p = deepest * (np.arange(TABLE_Z + 1) / TABLE_Z) ** 2
@@ -338,7 +444,7 @@ class SoilTable:
         d = deepest * (np.arange(TABLE_RUT + 1) / TABLE_RUT) ** 2
         pp, ss, dd = (a.ravel() for a in np.meshgrid(p, s, d, indexing="ij"))
         zz = np.minimum(pp + dd, deepest)
-        integrals = _arc_integrals(soil, r, self.width, zz, ss, zz - pp)
+        integrals = _arc_integrals(soil, r, self.width, zz, ss, zz - pp, self.wheel)
         #: the six integrals at each grid node (ip, js, kd), flat: (ip·(S+1) + js)·(RUT+1) + kd
         self._nodes: list[tuple[float, ...]] = [tuple(row) for row in integrals.T.tolist()]
         self._strides = ((TABLE_S + 1) * (TABLE_RUT + 1), TABLE_RUT + 1)
@@ -392,9 +498,11 @@ class SoilTable:
         theta_e = math.acos(1.0 - (z - d) / r) if z - d < r else 0.5 * math.pi
         sideways = -math.expm1(abs(lat) * theta_e * self._sideways)
         abs_s = abs(s)
-        theta_m = (THETA_M[0] + THETA_M[1] * abs_s) * theta_e
+        c1, c2 = self.soil.max_stress_angle
+        theta_m = (c1 + c2 * abs_s) * theta_e
         depth = max(r * math.cos(theta_m) - (r - z), 0.0)
-        peak = min(self._k * (depth * (1.0 - 0.5 * abs_s) / (1.0 + abs_s)) ** self.soil.n,
+        slipped = self.soil.slip_sinkage * abs_s
+        peak = min(self._k * (depth * (1.0 - 0.5 * slipped) / (1.0 + slipped)) ** self.soil.n,
                    self.soil.elastic_modulus * max(depth - d, 0.0))
         return (sigma_cos + m * tau_sin, m * tau_cos - roll * sigma_sin, m * tau_moment,
                 -math.copysign(m * strength * sideways, lat) if lat else 0.0, peak, theta_e)
@@ -403,16 +511,18 @@ class SoilTable:
 #: The most memory the tables `soil_table` keeps may take, bytes (about four tables; the least
 #: recently used goes first, and the newest is always kept).
 TABLE_CACHE_BYTES = 64 * 2**20
-_tables: OrderedDict[tuple[Soil, float, float], SoilTable] = OrderedDict()
+_tables: OrderedDict[tuple[Soil, float, float, float, int], SoilTable] = OrderedDict()
 
 
-def soil_table(soil: Soil, radius: float, width: float) -> SoilTable:
+def soil_table(soil: Soil, radius: float, width: float, *, grouser_height: float = 0.0,
+               grousers: int = 0) -> SoilTable:
     """The `SoilTable` of a soil and wheel, built once while it stays among the recently used
     (a pure function of its arguments; `TABLE_CACHE_BYTES` bounds what is kept)."""
-    key = (soil, radius, width)
+    key = (soil, radius, width, grouser_height, grousers)
     table = _tables.get(key)
     if table is None:
-        table = _tables[key] = SoilTable(soil, radius, width)
+        table = _tables[key] = SoilTable(soil, radius, width, grouser_height=grouser_height,
+                                         grousers=grousers)
         while len(_tables) > 1 and sum(t.nbytes for t in _tables.values()) > TABLE_CACHE_BYTES:
             _tables.popitem(last=False)
     _tables.move_to_end(key)
@@ -421,25 +531,52 @@ def soil_table(soil: Soil, radius: float, width: float) -> SoilTable:
 
 def equilibrium(
     soil: Soil, radius: float, width: float, load: float, slip: ArrayLike,
-    rut_depth: float = 0.0,
+    rut_depth: float = 0.0, *, grouser_height: float = 0.0, grousers: int = 0,
 ) -> tuple[NDArray[np.float64], WheelSoilForces]:
     """The sinkage at which the soil carries ``load`` N, at each slip, and the forces there.
 
-    Bisection on `wheel_soil_forces`' normal force (which grows with sinkage).
+    The root of `wheel_soil_forces`' normal force (which grows with sinkage) less
+    the load between no sinkage and one radius, by the Illinois variant of
+    regula falsi (it keeps the root bracketed and converges in about ten
+    evaluations, where bisection takes fifty); a load the soil cannot carry
+    within one radius gives one radius.  ``grouser_height`` and ``grousers``
+    as there.
 
     Returns:
         ``(sinkage m, forces)``, arrays over ``slip``.
 
     Raises:
-        ValueError: a radius or width that is not positive, a negative load.
+        ValueError: a radius or width that is not positive, a negative load, grousers
+            `Wheel` refuses.
     """
+    lugs = {"grouser_height": grouser_height, "grousers": grousers}
     radius = real("wheel radius (m)", radius, 0.0)
     real("load (N)", load, 0.0, low_open=False)
     s = np.atleast_1d(np.asarray(slip, dtype=np.float64))
+
+    def excess(z: NDArray) -> NDArray:
+        return wheel_soil_forces(soil, radius, width, z, s, rut_depth, **lugs).normal_force - load
+
     low, high = np.zeros_like(s), np.full_like(s, radius)
-    for _ in range(50):
-        mid = 0.5 * (low + high)
-        carried = wheel_soil_forces(soil, radius, width, mid, s, rut_depth).normal_force
-        low, high = np.where(carried < load, mid, low), np.where(carried < load, high, mid)
-    z = 0.5 * (low + high)
-    return z, wheel_soil_forces(soil, radius, width, z, s, rut_depth)
+    f_low, f_high = np.full_like(s, -load), excess(high)
+    z = np.where(f_high <= 0.0, high, low)
+    open_ = f_high > 0.0 if load > 0.0 else np.zeros_like(s, dtype=bool)
+    side = np.zeros_like(s)  # which end the last step moved: −1 low, +1 high
+    tolerance = 1e-10 * max(load, 1.0)
+    for _ in range(100):
+        if not open_.any():
+            break
+        span = f_high - f_low
+        secant = high - f_high * (high - low) / np.where(span > 0.0, span, 1.0)
+        c = np.where(open_, np.clip(secant, low, high), z)
+        f_c = excess(c)
+        above = f_c > 0.0
+        # Illinois: an end kept twice in a row has its value halved, so the other moves
+        f_low = np.where(open_ & above & (side > 0), 0.5 * f_low, f_low)
+        f_high = np.where(open_ & ~above & (side < 0), 0.5 * f_high, f_high)
+        high, f_high = np.where(open_ & above, c, high), np.where(open_ & above, f_c, f_high)
+        low, f_low = np.where(open_ & ~above, c, low), np.where(open_ & ~above, f_c, f_low)
+        side = np.where(above, 1.0, -1.0)
+        z = np.where(open_, c, z)
+        open_ &= (np.abs(f_c) > tolerance) & (high - low > 1e-15 * radius)
+    return z, wheel_soil_forces(soil, radius, width, z, s, rut_depth, **lugs)

@@ -1,5 +1,6 @@
 """The wheel–soil model: the textbook equations, its limits, and bad parameters refused."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -19,22 +20,32 @@ SAND = SOIL_PRESETS["dry_sand"]
 R, B = 0.08, 0.06  # the rovers' wheel
 
 
-def textbook(soil, r, b, z, s, points=20001):
-    """Wong–Reece with Lyasko's slip-sinkage, written out plainly on a fine grid (N, N, N·m)."""
+def textbook(soil, r, b, z, s, points=20001, grouser_height=0.0, grousers=0):
+    """Wong–Reece with Lyasko's slip-sinkage, written out plainly on a fine grid (N, N, N·m).
+
+    With grousers: the shear on the cylinder through the tips, r_s = r + λ·h, soil on soil,
+    where λ = min(1, N·θ₁/2π) (`smac_gym.rover.wheel`); else at the rim, at δ.
+    """
+    c1, c2 = soil.max_stress_angle
     theta_1 = math.acos(1 - z / r)
-    theta_m = (THETA_M[0] + THETA_M[1] * abs(s)) * theta_1
+    theta_m = (c1 + c2 * abs(s)) * theta_1
     theta = np.linspace(0.0, theta_1, points)
     equivalent = np.where(theta >= theta_m, theta,
                           theta_1 - theta / theta_m * (theta_1 - theta_m))
-    factor = (1 + abs(s)) / (1 - 0.5 * abs(s))
+    a = soil.slip_sinkage * abs(s)
+    factor = (1 + a) / (1 - 0.5 * a)
     sigma = (soil.k_c / b + soil.k_phi) * (r * (np.cos(equivalent) - math.cos(theta_1))
                                            / factor) ** soil.n
-    j = r * ((theta_1 - theta) - (1 - s) * (math.sin(theta_1) - np.sin(theta)))
-    tau = (soil.cohesion + sigma * math.tan(math.radians(soil.friction_angle))) \
-        * (1 - np.exp(-j / soil.shear_modulus))
-    normal = r * b * np.trapezoid(sigma * np.cos(theta) + tau * np.sin(theta), theta)
-    pull = r * b * np.trapezoid(tau * np.cos(theta) - sigma * np.sin(theta), theta)
-    torque = r * r * b * np.trapezoid(tau, theta)
+    engaged = min(grousers * theta_1 / (2 * math.pi), 1.0)
+    rs = r + engaged * grouser_height
+    rim = soil.friction_angle if soil.rim_friction_angle is None else soil.rim_friction_angle
+    tan_angle = engaged * math.tan(math.radians(soil.friction_angle)) + (1 - engaged) * math.tan(
+        math.radians(rim))
+    j = rs * (theta_1 - theta) - r * (1 - s) * (math.sin(theta_1) - np.sin(theta))
+    tau = (soil.cohesion + sigma * tan_angle) * (1 - np.exp(-j / soil.shear_modulus))
+    normal = b * np.trapezoid(r * sigma * np.cos(theta) + rs * tau * np.sin(theta), theta)
+    pull = b * np.trapezoid(rs * tau * np.cos(theta) - r * sigma * np.sin(theta), theta)
+    torque = rs * rs * b * np.trapezoid(tau, theta)
     return normal, pull, torque
 
 
@@ -120,6 +131,64 @@ def test_non_physical_soils_are_refused(field, value):
         Soil(**params)
 
 
+CALIBRATED = Soil("calibrated", n=1.1, k_c=47e3, k_phi=7.5e6, cohesion=250.0,
+                  friction_angle=31.9, shear_modulus=0.003, max_stress_angle=(0.38, 0.24),
+                  slip_sinkage=1.9, rim_friction_angle=22.0)
+
+
+@pytest.mark.parametrize(("z", "s", "height", "count"), [
+    (0.01, 0.3, 0.0, 0), (0.01, 0.3, 0.01, 15), (0.02, 0.1, 0.005, 40), (0.03, 0.6, 0.01, 30)])
+def test_grousers_and_the_fitted_coefficients_match_the_textbook(z, s, height, count):
+    r, b = 0.15735, 0.165
+    forces = wheel_soil_forces(CALIBRATED, r, b, z, s, grouser_height=height, grousers=count)
+    normal, pull, torque = textbook(CALIBRATED, r, b, z, s, grouser_height=height,
+                                    grousers=count)
+    assert forces.normal_force == pytest.approx(normal, rel=0.01)
+    assert forces.drawbar_pull == pytest.approx(pull, rel=0.02, abs=0.05)
+    assert forces.resistive_torque == pytest.approx(torque, rel=0.01)
+
+
+def test_grousers_pull_harder_than_the_smooth_rim_and_more_grousers_harder_still():
+    pulls = [float(equilibrium(CALIBRATED, R, B, 25.0, 0.2, grouser_height=h,
+                               grousers=n)[1].drawbar_pull[0])
+             for h, n in ((0.0, 0), (0.005, 6), (0.005, 12), (0.01, 12))]
+    assert pulls == sorted(pulls) and pulls[1] > pulls[0] + 1.0
+
+
+def test_the_published_coefficients_are_the_defaults_to_the_bit():
+    explicit = dataclasses.replace(SAND, max_stress_angle=THETA_M, slip_sinkage=1.0,
+                                   rim_friction_angle=SAND.friction_angle)
+    z, s = np.linspace(0.0, 0.05, 11), np.linspace(-1.0, 1.0, 11)
+    for a, b in zip(dataclasses.astuple(wheel_soil_forces(SAND, R, B, z, s)),
+                    dataclasses.astuple(wheel_soil_forces(explicit, R, B, z, s)), strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize(("field", "value", "error"), [
+    ("max_stress_angle", (0.7, 0.5), ValueError), ("max_stress_angle", (-0.1, 0.1), ValueError),
+    ("max_stress_angle", 0.4, TypeError), ("slip_sinkage", 2.0, ValueError),
+    ("slip_sinkage", -0.1, ValueError), ("rim_friction_angle", 0.0, ValueError),
+    ("rim_friction_angle", float("nan"), ValueError)])
+def test_bad_fitted_coefficients_are_refused(field, value, error):
+    with pytest.raises(error, match=field):
+        dataclasses.replace(SAND, **{field: value})
+
+
+def test_a_soil_saved_is_the_soil_loaded(tmp_path):
+    path = tmp_path / "soil.json"
+    CALIBRATED.save(path)
+    assert Soil.load(path) == CALIBRATED
+    path.write_text('{"name": "x", "colour": "red"}')
+    with pytest.raises(ValueError, match="unknown soil fields \\['colour'\\]"):
+        Soil.load(path)
+    path.write_text("[1, 2]")
+    with pytest.raises(ValueError, match="JSON object"):
+        Soil.load(path)
+    path.write_text('{"name": "x", "n": 1.0}')
+    with pytest.raises(ValueError, match="missing"):
+        Soil.load(path)
+
+
 def test_a_soil_parameter_must_be_a_number():
     with pytest.raises(TypeError, match="n must be a real number"):
         Soil("bad", n=True, k_c=0.0, k_phi=1e6, cohesion=0.0, friction_angle=30.0,
@@ -154,7 +223,7 @@ def test_the_simulators_table_follows_the_quadrature(soil):
         assert angle == pytest.approx(float(exact.contact_angle))
 
 
-def test_bekkers_compaction_resistance_by_hand(monkeypatch):
+def test_bekkers_compaction_resistance_by_hand():
     """θ_m = 0 (the whole arc is the front region), n = 1, no shear: closed forms.
 
     With σ = k·r·(cos θ − cos θ₁), k = 10⁶ N/m³, r = 8 cm, b = 6 cm, z = 1 cm
@@ -162,11 +231,8 @@ def test_bekkers_compaction_resistance_by_hand(monkeypatch):
     F_t = −r²·b·k·∫σ sin θ = −b·k·z²/2 = −3.000 N (Bekker's compaction resistance),
     F_n = r²·b·k·(θ₁/2 − sin 2θ₁/4) = 384·(0.25268 − 0.21185) = 15.68 N.
     """
-    import smac_gym.rover.soil as soil_module
-
-    monkeypatch.setattr(soil_module, "THETA_M", (0.0, 0.0))
     linear = Soil("linear", n=1.0, k_c=0.0, k_phi=1e6, cohesion=0.0, friction_angle=30.0,
-                  shear_modulus=0.01)
+                  shear_modulus=0.01, max_stress_angle=(0.0, 0.0))
     forces = wheel_soil_forces(linear, R, B, 0.01, 0.0, motion=0.0)
     assert forces.drawbar_pull == pytest.approx(-3.000, rel=2e-3)
     # the exit point θ = 0 carries no stress in the Wong–Reece distribution even as θ_m → 0:

@@ -1,4 +1,4 @@
-"""The single-wheel test: ``python -m smac_gym.single_wheel [--compare] [--out DIR]``.
+"""The single-wheel test: ``python -m smac_gym.single_wheel [--compare] [--fit CSV] [--out DIR]``.
 
 Drives one rigid wheel under a fixed vertical load at fixed slips over flat
 soil in PyBullet (`smac_gym.rover.rig`: the soil model through the simulator's
@@ -9,6 +9,14 @@ single-wheel tests; ``--compare`` puts their measurements beside the simulated
 values, prints the RMS errors and writes into ``--out``: ``summary.md`` (the
 table, embedded in ``docs/soil.md``), ``single_wheel.json`` (every figure),
 ``single_wheel.png`` and ``run.json`` (command line, versions).
+
+``--fit data.csv`` fits the soil model's uncertain parameters to a CSV of
+single-wheel measurements (`smac_gym.single_wheel.fit`, starting from
+``--soil``) and writes into ``--out``: ``soil.json`` (the fitted soil, read by
+`smac_gym.Soil.load` and usable as ``gym.make(..., friction=soil)``),
+``fit.json`` (every figure), ``summary.md`` (the parameters and the errors
+before and after, embedded in ``docs/soil.md``), ``fit.png`` (the curves) and
+``run.json``.
 """
 
 from __future__ import annotations
@@ -17,41 +25,40 @@ import argparse
 import json
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
-from smac_gym.rover.rig import run_rig
-from smac_gym.rover.soil import SOIL_PRESETS, equilibrium
-
-#: Ding, Gao, Deng, Nagatani & Yoshida 2011, J. Terramechanics 48(1):27–45: the
-#: smooth wheel (r = 157.35 mm, b = 165 mm) under 80 N in their simulant,
-#: read off the paper's plots (about ±1 N, ±1 mm): slip, drawbar pull (N),
-#: sinkage (m), driving torque (N·m).
-DING2011 = (
-    (0.0, -6.5, 0.0050, 0.0),
-    (0.1, 11.0, 0.0055, 3.0),
-    (0.2, 14.5, 0.0075, 4.2),
-    (0.3, 15.0, 0.0100, 4.8),
-    (0.4, 15.0, 0.0125, 5.0),
-    (0.6, 15.0, 0.0175, 5.3),
+from smac_gym.rover.soil import SOIL_PRESETS, Soil
+from smac_gym.rover.wheel import Wheel
+from smac_gym.single_wheel.data import (
+    DING2011,
+    DING2011_WHEEL,
+    FIGURES,
+    Measurements,
+    read_measurements,
 )
-DING2011_WHEEL = {"radius": 0.15735, "width": 0.165, "load": 80.0}
-KEYS = ("drawbar_pull", "sinkage", "torque")
+from smac_gym.single_wheel.fit import PARAMETERS, STARTS, Parameter, SoilFit, fit_soil
+from smac_gym.single_wheel.model import steady_state
+
+KEYS = tuple(FIGURES)
 
 
 def measure(soil: str, radius: float, width: float, load: float,
             slips: list[float]) -> list[dict[str, float]]:
     """One row per slip: the rig's figures and the model's alone (``model_`` keys), SI units."""
+    from smac_gym.rover.rig import run_rig  # PyBullet: only for the rig
+
     rows = []
-    sinkage, forces = equilibrium(SOIL_PRESETS[soil], radius, width, load, slips)
+    model = steady_state(Wheel(radius, width), SOIL_PRESETS[soil], load, slips)
     for k, slip in enumerate(slips):
         rig = run_rig(SOIL_PRESETS[soil], radius, width, load, slip)
         rows.append({"slip": slip, "drawbar_pull": rig.drawbar_pull, "sinkage": rig.sinkage,
                      "torque": rig.driving_torque,
-                     "model_drawbar_pull": float(forces.drawbar_pull[k]),
-                     "model_sinkage": float(sinkage[k]),
-                     "model_torque": float(forces.resistive_torque[k])})
+                     "model_drawbar_pull": float(model.drawbar_pull[k]),
+                     "model_sinkage": float(model.sinkage[k]),
+                     "model_torque": float(model.torque[k])})
     return rows
 
 
@@ -92,8 +99,29 @@ def main(argv: list[str] | None = None) -> int:
                         help="beside Ding et al. 2011's measurements (their wheel, soil and "
                              "load only); writes the plot")
     parser.add_argument("--out", type=Path, default=Path("runs/single_wheel"),
-                        help="folder for the outputs of --compare")
+                        help="folder for the outputs of --compare or --fit")
+    parser.add_argument("--fit", type=Path, metavar="CSV",
+                        help="fit the soil model's uncertain parameters to these single-wheel "
+                             "measurements, starting from --soil (columns: "
+                             "smac_gym.single_wheel.data.REQUIRED_COLUMNS)")
+    parser.add_argument("--parameters", nargs="+", choices=[p.name for p in PARAMETERS],
+                        default=[p.name for p in PARAMETERS], help="with --fit: what to fit")
+    parser.add_argument("--starts", type=int, default=STARTS,
+                        help="with --fit: starting points of the search")
     args = parser.parse_args(argv)
+    command = ["python", "-m", "smac_gym.single_wheel", *(sys.argv[1:] if argv is None else argv)]
+    if args.fit is not None:
+        if args.compare:
+            parser.error("--fit and --compare are separate runs")
+        try:
+            measurements = read_measurements(args.fit)
+        except (OSError, ValueError) as error:
+            parser.error(str(error))
+        if args.starts < 1:
+            parser.error("--starts must be at least 1")
+        chosen = [p for p in PARAMETERS if p.name in args.parameters]
+        return run_fit(measurements, SOIL_PRESETS[args.soil], args.out, command, chosen,
+                       args.starts)
     if args.radius <= 0 or args.width <= 0:
         parser.error("--radius and --width must be positive")
     if any(not 0.0 <= s < 1.0 for s in args.slips):
@@ -141,11 +169,56 @@ def main(argv: list[str] | None = None) -> int:
         (args.out / "single_wheel.json").write_text(json.dumps(
             {"rows": rows, "rms": errors, "largest_model_difference": agreement}, indent=1) + "\n")
         (args.out / "summary.md").write_text(summary_table(rows, errors))
-        command = ["python", "-m", "smac_gym.single_wheel",
-                   *(sys.argv[1:] if argv is None else argv)]
         (args.out / "run.json").write_text(json.dumps(run_record(command, started), indent=2)
                                            + "\n")
         print(f"wrote {plot}, summary.md, single_wheel.json and run.json")
+    return 0
+
+
+def fit_table(fit: SoilFit) -> str:
+    """The fit as Markdown: the parameters (start, fitted ± 1σ, bounds, whether determined)
+    and the RMS errors before, after and in leave-one-slip-out cross-validation."""
+    lines = ["| parameter | start | fitted ± 1σ | bounds | determined by the data |",
+             "|---|---|---|---|---|"]
+    known = {p.name: p for p in PARAMETERS}
+    for name in fit.parameters:
+        low, high = fit.bounds[name]
+        start = known[name].get(fit.start, fit.start) if name in known else float("nan")
+        std = fit.std[name]
+        spread = f"± {std:.3g}" if np.isfinite(std) else "± ∞"
+        verdict = "no: " + fit.undetermined[name] if name in fit.undetermined else "yes"
+        if name in fit.at_bound:
+            verdict += " (at a bound)"
+        lines.append(f"| {name} | {start:.4g} | {fit.values[name]:.4g} {spread} | "
+                     f"[{low:g}, {high:g}] | {verdict} |")
+    lines += ["", "| RMS error | drawbar pull (N) | sinkage (mm) | torque (N·m) |",
+              "|---|---|---|---|"]
+    for label, errors in (("start (published soil)", fit.rms_before), ("fitted", fit.rms_after),
+                          ("leave-one-slip-out", fit.cross_validation)):
+        if errors:
+            lines.append(f"| {label} | {errors['drawbar_pull']:.2f} | "
+                         f"{1000 * errors['sinkage']:.2f} | {errors['torque']:.2f} |")
+    return "\n".join(lines) + "\n"
+
+
+def run_fit(measurements: Measurements, start: Soil, out: Path, command: list[str],
+            parameters: Sequence[Parameter] = PARAMETERS, starts: int = STARTS) -> int:
+    """``--fit``: fit, print the table, write the run folder (see the module's text)."""
+    started = time.perf_counter()
+    print(f"fitting {start.name} to {len(measurements)} measurements of {measurements.source}")
+    fit = fit_soil(measurements, start, parameters, starts)
+    table = fit_table(fit)
+    print(table, end="")
+    from smac_gym.evaluation.docs import run_record
+    from smac_gym.evaluation.plots import soil_fit
+
+    out.mkdir(parents=True, exist_ok=True)
+    fit.soil.save(out / "soil.json")
+    plot = soil_fit(measurements, fit, out / "fit.png")
+    (out / "fit.json").write_text(json.dumps(fit.to_dict(), indent=1) + "\n")
+    (out / "summary.md").write_text(table)
+    (out / "run.json").write_text(json.dumps(run_record(command, started), indent=2) + "\n")
+    print(f"wrote {out / 'soil.json'}, {plot}, fit.json, summary.md and run.json")
     return 0
 
 

@@ -21,8 +21,9 @@ from smac_gym.rover.reward import RewardWeights
 from smac_gym.rover.sensors import NoiseModel, Sensors, roll_pitch
 from smac_gym.rover.sim import SIM_HZ, SOLVER_ITERATIONS, RoverSim
 from smac_gym.rover.soil import Soil
-from smac_gym.rover.state import GroundTruth, RoverState, StepResult
+from smac_gym.rover.state import GroundTruth, RoverState, StepResult, gravity_of
 from smac_gym.rover.terrain import COURSE_X, PRESETS, Terrain
+from smac_gym.rover.wheel import Wheel
 
 #: Tip-over threshold on |roll| and |pitch|, rad.
 TIP_OVER_ANGLE = np.radians(45.0)
@@ -147,14 +148,19 @@ class RoverEnv(gym.Env):
     sequence of them, one drawn from ``np_random`` at every reset, for
     training on a mix of courses),
     ``friction`` (a ground of `GROUND_PRESETS`: "high", "wood", μ, or a soil,
-    "sand", "lete_sand", "ding2011_simulant" or a `smac_gym.Soil`), ``target_speed`` (m/s, the
+    "sand", the other soils of `SOIL_PRESETS` or a `smac_gym.Soil`), ``target_speed`` (m/s, the
     nominal driving speed, 0.15), ``control_hz`` (20), ``sim_hz`` (480, a
     multiple of control_hz), ``solver_iterations`` (PyBullet's constraint-solver
     iterations per physics step, 20; the convergence study in
     ``docs/environment.md`` chose both defaults), ``sensor_noise`` (1.0), the reward weights of
     `RewardWeights`, ``render_mode`` (None, "rgb_array", "human"; "human" needs a
     display: without one it is refused and left out of the instance's
-    ``metadata["render_modes"]``).  Reset
+    ``metadata["render_modes"]``), ``gravity`` ("earth", the default, 9.81 m/s²;
+    "mars", 3.71; "moon", 1.62; or a number, m/s²: the rover's weight on rigid
+    ground and on soil alike, and what the accelerometer reads at rest), ``wheels``
+    (a `smac_gym.Wheel` with the URDF's rim and grousers for the soil model, e.g.
+    ``Wheel(0.08, 0.06, grouser_height=0.005, grousers=18)``; default the smooth
+    rim; rigid ground sees the smooth cylinder either way).  Reset
     options: ``{"terrain": ..., "friction": ...}`` change the course or ground
     for this and later episodes without reloading the rover.
 
@@ -181,6 +187,8 @@ class RoverEnv(gym.Env):
         render_mode: str | None = None,
         rover: str = "rocker_bogie",
         noise_model: NoiseModel | None = None,
+        gravity: str | float = "earth",
+        wheels: Wheel | None = None,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None")
@@ -200,6 +208,10 @@ class RoverEnv(gym.Env):
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_modes": modes, "render_fps": control_hz}
         self.geometry = RoverGeometry.from_urdf(urdf_path(rover))
+        #: The gravitational acceleration, m/s².
+        self.gravity = gravity_of(gravity)
+        #: The wheels as the soil model sees them (their grousers).
+        self.wheels = self._check_wheels(wheels)
         self.max_wheel_speed = self.geometry.max_wheel_speed
         self.target_speed = real("target_speed (m/s)", target_speed, 0.0,
                                  self.max_wheel_speed * self.geometry.wheel_radius)
@@ -217,9 +229,10 @@ class RoverEnv(gym.Env):
         first = first if isinstance(first, Terrain) else Terrain.preset(
             "flat" if first == "random" else first)
         self.sim = RoverSim(self.geometry, first, ground, self.sim_dt, solver_iterations,
-                            gui=render_mode == "human")
+                            gui=render_mode == "human", gravity=self.gravity,
+                            wheel=self.wheels)
         self.sensors = Sensors(len(self.geometry.suspension_joints), self.dt, sensor_noise,
-                               noise_model)
+                               noise_model, self.gravity)
 
         sizes = {"imu_roll": 1, "imu_pitch": 1, "imu_angular_velocity": 3,
                  "imu_linear_acceleration": 3}
@@ -240,6 +253,21 @@ class RoverEnv(gym.Env):
         self._command = np.zeros(len(WHEEL_ORDER))
         self._distance = 0.0
         self.start_pose: dict[str, NDArray[np.float64]] = {}
+
+    def _check_wheels(self, wheels: Wheel | None) -> Wheel:
+        """The rover's smooth wheels for ``None``; else ``wheels``, which must have the URDF's
+        rim (the geometry's one source) and may add grousers."""
+        rim = Wheel(self.geometry.wheel_radius, self.geometry.wheel_width)
+        if wheels is None:
+            return rim
+        if not isinstance(wheels, Wheel):
+            raise TypeError(f"wheels must be a smac_gym.Wheel, got {wheels!r}")
+        if (abs(wheels.radius - rim.radius) > 1e-9 or abs(wheels.width - rim.width) > 1e-9):
+            raise ValueError(
+                f"wheels={wheels!r} must have the rover's rim (radius {rim.radius} m, width "
+                f"{rim.width} m, from its URDF) and may add grousers: e.g. "
+                f"Wheel({rim.radius}, {rim.width}, grouser_height=0.005, grousers=18)")
+        return wheels
 
     @property
     def terrain(self) -> Terrain:

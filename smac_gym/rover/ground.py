@@ -9,10 +9,13 @@ name                  ground
 ``dry_sand``          the same soil by its own name
 ``lete_sand``         soil: LETE sand (Wong, Table 2.3)
 ``ding2011_simulant`` soil: the planetary soil simulant of Ding et al. 2011
+``lunar_regolith``    soil: the lunar regolith of Project Chrono's SCM rover demos
+``grc1``              soil: GRC-1, NASA Glenn's lunar terramechanics simulant
 ===================== ============================================================
 
 A float is accepted as μ on rigid ground, a `smac_gym.rover.soil.Soil` as a
-soil of your own.  On rigid ground the wheels touch the course through
+soil of your own (``Soil.load("soil.json")`` reads one fitted by
+``python -m smac_gym.single_wheel --fit``).  On rigid ground the wheels touch the course through
 PyBullet's contact; on soil they are carried by the terramechanics model of
 `smac_gym.rover.soil` (Bekker–Wong pressure–sinkage, Janosi–Hanamoto shear),
 except where the course is rigid (`Terrain.rigid_left`): obstacles lying on the

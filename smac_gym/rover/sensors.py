@@ -93,12 +93,15 @@ class Sensors:
         dt: control period, s (for the encoder speed and the accelerometer).
         scale: multiplies every noise figure of ``noise``; 0 = exact readings.
         noise: the noise model at scale 1.
+        gravity: the gravitational acceleration the accelerometer feels at rest, m/s².
     """
 
     def __init__(
-        self, n_joints: int, dt: float, scale: float = 1.0, noise: NoiseModel | None = None
+        self, n_joints: int, dt: float, scale: float = 1.0, noise: NoiseModel | None = None,
+        gravity: float = GRAVITY,
     ) -> None:
         scale = real("sensor_noise", scale, 0.0, MAX_NOISE_SCALE, low_open=False)
+        self.gravity = gravity
         self.n_joints = n_joints
         self.dt = dt
         self.scale = float(scale)
@@ -127,7 +130,7 @@ class Sensors:
         """Readings at the end of a control period, by name (SI units)."""
         rotation = state.rotation
         acceleration = (state.base_linear_velocity - self._previous_velocity) / self.dt
-        acceleration[2] += GRAVITY
+        acceleration[2] += self.gravity
         analog = np.concatenate([
             roll_pitch(rotation),
             rotation.T @ state.base_angular_velocity,

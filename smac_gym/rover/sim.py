@@ -25,6 +25,7 @@ from smac_gym.rover.soil_coupling import SoilAverages, apply_soil_forces
 from smac_gym.rover.soil_track import SoilTracks, explicit_rates
 from smac_gym.rover.state import GRAVITY, RoverState, SoilReadings, StepResult
 from smac_gym.rover.terrain import FLAT_START_END, Terrain
+from smac_gym.rover.wheel import Wheel
 from smac_gym.rover.world import create_terrain, load_rover, replace_terrain
 
 with quiet(2):  # PyBullet prints its build time on stderr when imported
@@ -68,6 +69,9 @@ class RoverSim:
         sim_dt: physics time step, s.
         solver_iterations: PyBullet's constraint-solver iterations per physics step.
         gui: open PyBullet's GUI instead of a headless (DIRECT) client.
+        gravity: the gravitational acceleration, m/s² (down, −z).
+        wheel: the wheels the soil model sees (`Wheel`: their grousers); ``None``: the
+            URDF's smooth wheels.
     """
 
     def __init__(
@@ -78,8 +82,12 @@ class RoverSim:
         sim_dt: float,
         solver_iterations: int = SOLVER_ITERATIONS,
         gui: bool = False,
+        gravity: float = GRAVITY,
+        wheel: Wheel | None = None,
     ) -> None:
         self.geometry = geometry
+        self.gravity = gravity
+        self.wheel = wheel or Wheel(geometry.wheel_radius, geometry.wheel_width)
         self.sim_dt = sim_dt
         self.solver_iterations = solver_iterations
         with quiet(1):  # PyBullet's C code prints "argv[0]=" on connect
@@ -104,7 +112,7 @@ class RoverSim:
 
     def _build(self, terrain: Terrain, ground: Ground) -> None:
         """The world from scratch: physics settings, the course on its ground, the rover settled."""
-        self.client.setGravity(0.0, 0.0, -GRAVITY)
+        self.client.setGravity(0.0, 0.0, -self.gravity)
         self.client.setPhysicsEngineParameter(
             fixedTimeStep=self.sim_dt, numSolverIterations=self.solver_iterations
         )
@@ -146,7 +154,7 @@ class RoverSim:
                    for link in range(-1, client.getNumJoints(body))) / len(WHEEL_ORDER)
         limit = 2.0 * mass / self.sim_dt
         rates = explicit_rates(soil, self.geometry.wheel_radius, self.geometry.wheel_width,
-                               mass * GRAVITY)
+                               mass * self.gravity)
         if max(rates) > limit:
             raise ValueError(
                 f"soil {soil.name!r} is too stiff for the explicit soil contact at sim_hz "
@@ -181,8 +189,10 @@ class RoverSim:
                                            self.model.wheel_side)
         self.soil: SoilTracks | None = None
         if self.ground.soil is not None:
-            self.soil = SoilTracks(terrain, self.ground.soil, self.geometry.wheel_radius,
-                                   self.geometry.wheel_width, self.model.wheel_side, self.sim_dt)
+            self.soil = SoilTracks(terrain, self.ground.soil, self.wheel.radius,
+                                   self.wheel.width, self.model.wheel_side, self.sim_dt,
+                                   grouser_height=self.wheel.grouser_height,
+                                   grousers=self.wheel.grousers)
 
     # ---------------------------------------------------------- changing it
     def set_terrain(self, terrain: Terrain) -> None:

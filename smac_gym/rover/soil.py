@@ -212,8 +212,10 @@ class Soil:
             raise ValueError(f"{path}: {error}") from None
 
 
-#: The soils of the reference data (``docs/soil.md``).  Janosi K of the sands: 1 cm,
-#: the value of Chrono's SCM demos for sand; LETE sand's source gives none.
+#: The soils of the reference data (``docs/soil.md``), each with its source and what in it
+#: is an estimate.  Janosi K of the sands and GRC-1: 1 cm, the value of Chrono's SCM demos
+#: for sand (LETE sand's and GRC-1's sources give none).  Two planetary regoliths:
+#: Chrono's lunar set and NASA's GRC-1 simulant.
 SOIL_PRESETS: dict[str, Soil] = {
     "dry_sand": Soil(
         "dry_sand", n=1.1, k_c=0.99e3, k_phi=1528.43e3, cohesion=1.04e3,
@@ -230,6 +232,20 @@ SOIL_PRESETS: dict[str, Soil] = {
         friction_angle=31.9, shear_modulus=0.011,
         source="Ding et al. 2011, J. Terramechanics 48(1):27-45, Table 2 (the planetary "
                "soil simulant of their single-wheel tests)"),
+    "lunar_regolith": Soil(
+        "lunar_regolith", n=1.0, k_c=0.14e4, k_phi=0.82e6, cohesion=170.0,
+        friction_angle=35.0, shear_modulus=0.0178, elastic_modulus=2e8, damping=3e4,
+        source="Project Chrono's SCM rover demos (Viper, Curiosity): SetSoilParameters(Kphi "
+               "0.82e6, Kc 0.14e4, n 1.0, c 170 Pa, phi 35 deg, Janosi 1.78e-2 m, elastic "
+               "2e8 Pa/m, damping 3e4): a lunar-regolith set; all values the demo's"),
+    "grc1": Soil(
+        "grc1", n=0.8, k_c=0.7e3, k_phi=505e3, cohesion=250.0, friction_angle=38.0,
+        shear_modulus=0.01,
+        source="GRC-1, NASA Glenn's lunar terramechanics simulant (Oravec, Zeng & Asnani "
+               "2010, J. Terramechanics 47(6):361-377), as a public rover-design toolkit's "
+               "soil catalogue (RoverDevKit) reports it: n, k_c, k_phi, c, phi secondary, not "
+               "checked against the original table; K = 1 cm is an estimate (the sands' "
+               "value; the source gives none)"),
 }
 
 

@@ -98,12 +98,16 @@ class SoilTracks:
         width: wheel width, m.
         sides: for each wheel, 0 if it runs on the left profile, 1 on the right.
         time_step: the physics time step, s (an embedded wheel's stall, `STALL_MASS`).
+        grouser_height, grousers: the wheels' grousers, m and a count
+            (`smac_gym.rover.wheel.Wheel`; 0, 0: smooth).
     """
 
     def __init__(self, terrain: Terrain, soil: Soil, radius: float, width: float,
-                 sides: list[int], time_step: float) -> None:
+                 sides: list[int], time_step: float, *, grouser_height: float = 0.0,
+                 grousers: int = 0) -> None:
         self.soil, self.radius, self.width = soil, float(radius), float(width)
-        self.table = soil_table(soil, self.radius, self.width)
+        self.table = soil_table(soil, self.radius, self.width, grouser_height=grouser_height,
+                                grousers=grousers)
         #: the sinkage past which a wheel is embedded and stalls, m
         self.embedded = MAX_SINKAGE * self.radius
         #: an embedded wheel's stall rate, N·s/m

@@ -11,11 +11,33 @@ from dataclasses import dataclass, fields
 import numpy as np
 from numpy.typing import NDArray
 
+from smac_gym.rover.checks import real
 from smac_gym.rover.geometry import SIDES, WHEEL_ORDER, side_wheels
 from smac_gym.rover.terrain import Terrain
 
-#: Gravitational acceleration, m/s².
+#: Gravitational acceleration on Earth, m/s² (the default; `GRAVITIES` has the others).
 GRAVITY = 9.81
+#: Surface gravity by name, m/s²: ``gym.make(..., gravity=...)`` takes a name or a number.
+#: Mars 3.71 and the Moon 1.62 (NASA planetary fact sheets, rounded as usually quoted).
+GRAVITIES = {"earth": GRAVITY, "mars": 3.71, "moon": 1.62}
+#: The strongest gravity a number may give, m/s² (Jupiter's is 24.8).
+MAX_GRAVITY = 100.0
+
+
+def gravity_of(spec: str | float) -> float:
+    """The gravitational acceleration (m/s², > 0) a name of `GRAVITIES` or a number gives.
+
+    Raises:
+        ValueError: an unknown name (the valid ones are listed), or a number that is
+            not in (0, `MAX_GRAVITY`].
+        TypeError: neither a name nor a real number.
+    """
+    if isinstance(spec, str):
+        if spec not in GRAVITIES:
+            raise ValueError(f"unknown gravity {spec!r}; valid: {', '.join(GRAVITIES)} or a "
+                             "number in m/s²")
+        return GRAVITIES[spec]
+    return real("gravity (m/s²)", spec, 0.0, MAX_GRAVITY)
 
 
 @dataclass(frozen=True)

@@ -86,6 +86,7 @@ from smac_gym.evaluation.summary import (
 from smac_gym.policies.learned import rl_models
 from smac_gym.policies.registry import LEARNED, POLICIES
 from smac_gym.rover.ground import GROUND_PRESETS
+from smac_gym.rover.state import GRAVITIES, gravity_of
 from smac_gym.rover.terrain import PRESETS
 
 #: The shipped models: agents/trained/<algo>_<rover>.
@@ -147,9 +148,18 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                         help="episodes per task (a task runs its seeds in one env)")
     parser.add_argument("--backend", choices=("pool", "ray"), default="pool",
                         help="a process pool on this machine, or Ray (the ray extra)")
+    parser.add_argument("--gravity", default="earth",
+                        help=f"{', '.join(GRAVITIES)} or a number in m/s² (every episode)")
     parser.add_argument("--address", help="with --backend ray: a running Ray cluster's address "
                         "(ray start --head prints it); default: start a local Ray")
     args = parser.parse_args(argv)
+    if args.gravity not in GRAVITIES:  # a name of GRAVITIES as it is, else a number in m/s²
+        with contextlib.suppress(ValueError):
+            args.gravity = float(args.gravity)
+    try:
+        gravity_of(args.gravity)
+    except (ValueError, TypeError) as error:
+        parser.error(f"--gravity: {error}")
     checks = (("rover", args.rovers, ROVERS), ("policy", args.policies, [*POLICIES, *LEARNED]),
               ("terrain", args.terrains or [], PRESETS),
               )
@@ -367,7 +377,7 @@ def _run(task: Task, args: argparse.Namespace) -> tuple[list[dict[str, Any]], Tr
     (policy, terrain, friction, rover), seeds = task
     model = model_folder(args, policy, rover) if policy in LEARNED else None
     return run_seeds(policy, terrain, friction, seeds, trace=seeds[0] == args.seed, rover=rover,
-                     model=model)
+                     model=model, gravity=args.gravity)
 
 
 def _run_task(work: tuple[Task, argparse.Namespace]) -> tuple[Task, Any]:

@@ -76,16 +76,18 @@ def _ci(values: list[float]) -> float | None:
 
 def run_seeds(
     policy_name: str, terrain: str, friction: str, seeds: Sequence[int], trace: bool = False,
-    rover: str = "rocker_bogie", model: str | Path | None = None,
+    rover: str = "rocker_bogie", model: str | Path | None = None, gravity: str | float = "earth",
 ) -> tuple[list[dict[str, Any]], Trace | None]:
-    """Episodes of one policy on one course with one rover, one per seed, in one env.
+    """Episodes of one policy on one course with one rover, one per seed, in one env
+    (``gravity`` as ``gym.make`` takes it).
 
     Returns each episode's ``seed`` and metrics, in the order of ``seeds``, and with
     ``trace`` the trace of the first.  An episode depends only on its (policy,
     course, seed), so the seeds of a course may be split between calls (processes,
     machines) and `summarize`'d together.
     """
-    env = gym.make(ROVERS[rover], terrain=terrain, friction=ground_spec(friction))
+    env = gym.make(ROVERS[rover], terrain=terrain, friction=ground_spec(friction),
+                   gravity=gravity)
     policy = make_policy(policy_name, env, model)
     recorded = Trace(policy_name, terrain, friction, env.unwrapped.dt) if trace else None
     results = [{"seed": seed, **run_episode(env, policy, seed, recorded if k == 0 else None)}

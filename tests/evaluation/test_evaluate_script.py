@@ -67,7 +67,8 @@ def test_tiny_run_writes_every_output(tmp_path):
                                            (["--courses", "hill"], "TERRAIN:FRICTION"),
                                            (["--courses", "hill:ice"], "unknown friction"),
                                            (["--courses", "paper", "--terrains", "hill"],
-                                            "replaces")])
+                                            "replaces"),
+                                           (["--gravity", "pluto"], "valid: earth, mars")])
 def test_bad_names_are_refused(args, message):
     result = run(*args)
     assert result.returncode == 2 and message in result.stderr

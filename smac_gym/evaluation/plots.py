@@ -249,3 +249,31 @@ def soil_fit(measurements: Any, fit: Any, path: Path) -> Path:
     axes[0].legend(unique.values(), unique.keys(), fontsize=7)
     fig.suptitle(f"Soil fit: {fit.start.name} to {Path(measurements.source).name}", fontsize=9)
     return _save(fig, path)
+
+
+def grouser_effect(runs: Sequence[dict[str, Any]], seeds: int, path: Path) -> Path:
+    """Smooth against grousered wheels (``baselines/grousers.py`` runs): the share of seeds
+    crossing each board height, and the mean slip ratio on each ramp."""
+    fig, (board_ax, ramp_ax) = plt.subplots(1, 2, figsize=(10, 3.6))
+    for k, run in enumerate(runs):
+        style = {"color": f"C{k}", "ls": "-" if run["wheels"] == "smooth" else "--",
+                 "marker": "o", "ms": 4, "label": f"{run['ground']}, {run['wheels']}"}
+        rows = run["boards"]["rows"]
+        board_ax.plot([r["height_cm"] for r in rows], [r["crossed"] / seeds for r in rows],
+                      **style)
+        ramp_rows = run["ramps"]["rows"]
+        ramp_ax.plot([r["degrees"] for r in ramp_rows],
+                     [r["mean_slip_on_ramp"] for r in ramp_rows], **style)
+        failed = [r for r in ramp_rows if not r["climbed"]]
+        ramp_ax.plot([r["degrees"] for r in failed], [r["mean_slip_on_ramp"] for r in failed],
+                     "x", color=f"C{k}", ms=9)
+    board_ax.axhline(0.5, color="k", lw=0.8, ls=":")
+    board_ax.set_xlabel("rigid board on the soil (cm)")
+    board_ax.set_ylabel(f"share of {seeds} seeds crossing")
+    ramp_ax.set_xlabel("ramp angle (°); × not climbed")
+    ramp_ax.set_ylabel("mean slip ratio on the ramp")
+    for ax in (board_ax, ramp_ax):
+        ax.grid(alpha=0.3)
+    board_ax.legend(fontsize=7)
+    fig.suptitle("Uniform speed, rocker-bogie: smooth and grousered wheels", fontsize=10)
+    return _save(fig, path)

@@ -12,10 +12,11 @@ the rocker-bogie rover, on each ground (a soil preset, or a ``soil.json`` of
 * **flat**: the mean slip ratio over the flat course, one episode per seed;
 * **ramps**: the steepest of its ramps (0°–30°) climbed, seed 0, and the mean
   slip ratio on each;
-* **board**: its rigid board lying on the soil, from `BOARD_FROM` up in
-  `BOARD_STEP` increments, one episode per seed: the share of seeds that cross
-  each height, and the tallest crossed in at least half of them (the scan stops
-  after two heights in a row that no seed crosses).
+* **board**: its rigid board lying on the soil, heights on a grid of
+  `BOARD_STEP` from `BOARD_FROM` to `BOARD_TO`, one episode per seed: the tallest
+  crossed in at least half of the seeds, found by bisection on the grid (so
+  assuming a board the rover crosses is crossed at every lower height; the
+  heights tried and the seeds crossing each are reported).
 
 Writes into ``--out``: ``summary.md`` (the tables, embedded in ``docs/soil.md``),
 ``grousers.json`` (every figure), ``grousers.png`` (the board and the ramps, per
@@ -44,8 +45,8 @@ from smac_gym.evaluation.docs import run_record
 from smac_gym.rover.assets import urdf_path
 from smac_gym.rover.ground import GROUND_PRESETS
 
-#: The board heights scanned: from this, m, in these increments, up to `BOARD_TO`.
-BOARD_FROM, BOARD_STEP, BOARD_TO = 0.06, 0.005, 0.16
+#: The board heights searched: from this, m, in these increments, up to `BOARD_TO`.
+BOARD_FROM, BOARD_STEP, BOARD_TO = 0.04, 0.005, 0.40
 #: The grousers tried by default: 18 of 5 mm on the 8 cm rim.  5 mm is h/r = 0.06, the
 #: ratio of Ding et al. 2011's 10 mm grousers on their 157 mm rim; 18 puts one every 20°
 #: (2.8 cm of rim, as Curiosity's 24 on its 25 cm radius space theirs about 6.5 cm), so one
@@ -80,17 +81,29 @@ def ramps(env: gym.Env) -> dict[str, Any]:
 
 
 def boards(env: gym.Env, seeds: int, bar: Any) -> dict[str, Any]:
-    rows, misses = [], 0
-    for height in np.arange(BOARD_FROM, BOARD_TO + 1e-9, BOARD_STEP):
-        crossed = sum(episode(env, seed, board(float(height)))["success"]
-                      for seed in range(seeds))
-        rows.append({"height_cm": round(100 * float(height), 1), "crossed": crossed})
-        bar.update(seeds)
-        misses = misses + 1 if crossed == 0 else 0
-        if misses == 2:
-            break
-    held = [row["height_cm"] for row in rows if 2 * row["crossed"] >= seeds]
-    return {"rows": rows, "tallest_cm": max(held) if held else None}
+    heights = np.round(np.arange(BOARD_FROM, BOARD_TO + 1e-9, BOARD_STEP), 4)
+    tried: dict[int, int] = {}
+
+    def held(k: int) -> bool:
+        if k not in tried:
+            tried[k] = sum(episode(env, seed, board(float(heights[k])))["success"]
+                           for seed in range(seeds))
+            bar.update(seeds)
+        return 2 * tried[k] >= seeds
+
+    low, high = 0, len(heights) - 1
+    if not held(low):
+        tallest = None
+    elif held(high):
+        tallest = float(heights[high])
+    else:  # held(low), not held(high): bisect
+        while high - low > 1:
+            mid = (low + high) // 2
+            low, high = (mid, high) if held(mid) else (low, mid)
+        tallest = float(heights[low])
+    rows = [{"height_cm": round(100 * float(heights[k]), 1), "crossed": tried[k]}
+            for k in sorted(tried)]
+    return {"rows": rows, "tallest_cm": None if tallest is None else round(100 * tallest, 1)}
 
 
 def summary(result: dict[str, Any]) -> str:
@@ -105,7 +118,7 @@ def summary(result: dict[str, Any]) -> str:
         lines.append(f"| {run['ground']} | {run['wheels']} | {run['flat']['mean_slip']:.3f} | "
                      f"{'none' if steepest is None else f'{steepest:g}'} | "
                      f"{'none' if tallest is None else f'{tallest:.1f}'} |")
-    lines += ["", "Seeds crossing each board height:", "",
+    lines += ["", "Seeds crossing each board height tried (bisection on a 0.5 cm grid):", "",
               "| board (cm) | " + " | ".join(f"{r['ground']}, {r['wheels']}"
                                           for r in result["runs"]) + " |",
               "|---|" + "---|" * len(result["runs"])]
@@ -162,7 +175,8 @@ def main(argv: list[str] | None = None) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
     runs = []
-    with tqdm(total=len(grounds) * 2 * 40, desc="grousers", unit="episode") as bar:
+    per_run = args.seeds + len(RAMP_DEGREES) + 8 * args.seeds  # flat, ramps, bisection
+    with tqdm(total=len(grounds) * 2 * per_run, desc="grousers", unit="episode") as bar:
         for ground in grounds.values():
             for label, wheel in (("smooth", rim), (f"{1000 * height:g} mm × {int(count)} "
                                                    "grousers", lugged)):

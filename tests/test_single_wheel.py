@@ -97,11 +97,11 @@ def synthetic(soil: Soil):
 
 
 def test_the_fit_recovers_the_parameters_the_data_was_made_with():
-    truth = dataclasses.replace(SIMULANT, shear_modulus=0.004, slip_sinkage=1.5)
+    truth = dataclasses.replace(SIMULANT, shear_modulus=0.004, slip_sinkage=0.7)
     chosen = [p for p in PARAMETERS if p.name in ("shear_modulus", "slip_sinkage")]
     fit = fit_soil(synthetic(truth), SIMULANT, chosen, starts=1, cross_validate=False)
     assert fit.values["shear_modulus"] == pytest.approx(0.004, rel=0.02)
-    assert fit.values["slip_sinkage"] == pytest.approx(1.5, rel=0.02)
+    assert fit.values["slip_sinkage"] == pytest.approx(0.7, rel=0.02)
     assert fit.rms_after["drawbar_pull"] < 0.05 < fit.rms_before["drawbar_pull"]
     assert fit.undetermined == {}
 
@@ -165,3 +165,13 @@ def test_fit_writes_a_soil_the_env_can_drive_on(tmp_path, capsys):
         assert env.unwrapped.ground.soil == soil
     finally:
         env.close()
+
+
+@pytest.mark.slow
+def test_the_fit_to_ding2011_meets_the_issues_targets():
+    """Issue 34's acceptance, measured: all six slips, then leave-one-slip-out (about 10 s)."""
+    fit = fit_soil(ding2011(), SIMULANT)
+    assert fit.rms_after["drawbar_pull"] <= 2.0 and fit.rms_after["sinkage"] <= 0.002
+    assert fit.rms_after["torque"] <= 0.6
+    assert fit.cross_validation["drawbar_pull"] <= 3.0
+    assert fit.cross_validation["sinkage"] <= 0.003

@@ -12,10 +12,12 @@
   rover's URDF);
 - `smac_gym.rover.sim`: `RoverSim`, the PyBullet world stepped (one client per env);
 - `smac_gym.rover.state`: what it reports (`RoverState`, `StepResult`, `GroundTruth`),
-  plain data;
+  plain data, and the gravities (`GRAVITIES`);
 - `smac_gym.rover.contact_truth`: the true contact angles under the wheels;
 - `smac_gym.rover.soil`, `soil_track`, `soil_coupling`: the soil model, the soil
   under the wheels and its forces applied at every physics step;
+- `smac_gym.rover.wheel`: a wheel as the soil model sees it (`Wheel`, with grousers);
+- `smac_gym.rover.rig`: one wheel on soil in PyBullet (the single-wheel test);
 - `smac_gym.rover.sensors`: IMU, suspension-angle and encoder readings with noise;
 - `smac_gym.rover.reward`: the reward's named terms;
 - `smac_gym.rover.env`: `RoverEnv`, registered as ``smac_gym/RockerBogie-v0`` and

@@ -54,6 +54,7 @@ import sys
 from collections import OrderedDict
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -565,7 +566,7 @@ def equilibrium(
         ValueError: a radius or width that is not positive, a negative load, grousers
             `Wheel` refuses.
     """
-    lugs = {"grouser_height": grouser_height, "grousers": grousers}
+    lugs: dict[str, Any] = {"grouser_height": grouser_height, "grousers": grousers}
     radius = real("wheel radius (m)", radius, 0.0)
     real("load (N)", load, 0.0, low_open=False)
     s = np.atleast_1d(np.asarray(slip, dtype=np.float64))

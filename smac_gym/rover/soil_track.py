@@ -108,6 +108,8 @@ class SoilTracks:
         self.soil, self.radius, self.width = soil, float(radius), float(width)
         self.table = soil_table(soil, self.radius, self.width, grouser_height=grouser_height,
                                 grousers=grousers)
+        #: a grousered wheel's smooth rim, for its forces near rest (`contact`)
+        self.rim_table = (soil_table(soil, self.radius, self.width) if grousers else None)
         #: the sinkage past which a wheel is embedded and stalls, m
         self.embedded = MAX_SINKAGE * self.radius
         #: an embedded wheel's stall rate, N·s/m
@@ -197,10 +199,21 @@ class SoilTracks:
             # wheel writes only the cells it has left, so it never reads its own)
             rut = height(self.rut[side], cx + math.copysign(RESOLUTION, travel * fx)) * cos_a
             along = abs(v_t)
-            normal, pull, torque, lateral, peak, theta_e = table.forces(
-                sinkage, slip, rut, v_lat / (along if along > REST_SPEED else REST_SPEED),
-                speed / REST_SPEED if speed < REST_SPEED else 1.0,
-                along / REST_SPEED if along < REST_SPEED else 1.0)
+            args = (sinkage, slip, rut, v_lat / (along if along > REST_SPEED else REST_SPEED),
+                    speed / REST_SPEED if speed < REST_SPEED else 1.0,
+                    along / REST_SPEED if along < REST_SPEED else 1.0)
+            normal, pull, torque, lateral, peak, theta_e = table.forces(*args)
+            if self.rim_table is not None and speed < REST_SPEED:
+                # grousers: their tips outrun the rim only while the wheel turns; near rest
+                # the rest ramp's slip would read a creeping, unturning wheel as one rolling,
+                # and the tips' lead would push it along its creep (negative damping), so the
+                # forces fade to the smooth rim's as the rim speed goes to zero
+                q = abs(rim) / REST_SPEED
+                smooth = self.rim_table.forces(*args)
+                normal = q * normal + (1.0 - q) * smooth[0]
+                pull = q * pull + (1.0 - q) * smooth[1]
+                torque = q * torque + (1.0 - q) * smooth[2]
+                lateral = q * lateral + (1.0 - q) * smooth[3]
             if v_n < 0.0:  # sinking: the soil's damping
                 normal -= soil.damping * self.width * r * theta_e * v_n
             pull *= travel

@@ -20,6 +20,11 @@ at the rim.  The bulldozing of the soil by each grouser's face is left out
 (it is small beside the shear for grousers a few millimetres high, and it
 needs a soil-flow model the classical one does not have).
 
+The slip ratio stays the rim's, s = (r·ω − v)/(r·ω), as everywhere in the
+package: at s = 0 the tips already slide (their speed is r_s·ω), so a grousered
+wheel makes some thrust there.  Data whose slip is taken at the tips converts
+by 1 − s_rim = (1 − s_tip)·(r + h)/r.
+
 The rigid ground (PyBullet's contact) sees the smooth cylinder of the URDF
 whatever the grousers: they only change the soil's forces.
 """

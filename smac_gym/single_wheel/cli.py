@@ -188,7 +188,8 @@ def fit_table(fit: SoilFit) -> str:
         spread = f"± {std:.3g}" if np.isfinite(std) else "± ∞"
         verdict = "no: " + fit.undetermined[name] if name in fit.undetermined else "yes"
         if name in fit.at_bound:
-            verdict += " (at a bound)"
+            verdict = "on its bound (the data would take it further)" + (
+                "; " + fit.undetermined[name] if name in fit.undetermined else "")
         lines.append(f"| {name} | {start:.4g} | {fit.values[name]:.4g} {spread} | "
                      f"[{low:g}, {high:g}] | {verdict} |")
     lines += ["", "| RMS error | drawbar pull (N) | sinkage (mm) | torque (N·m) |",

@@ -116,7 +116,8 @@ def read_measurements(path: str | os.PathLike[str]) -> Measurements:
         rows = list(reader)
     if not rows:
         raise ValueError(f"{path}: no measurements (only a header)")
-    wheels, table = [], {c: [] for c in REQUIRED_COLUMNS + OPTIONAL_COLUMNS}
+    wheels: list[Wheel] = []
+    table: dict[str, list[float]] = {c: [] for c in REQUIRED_COLUMNS + OPTIONAL_COLUMNS}
     for line, row in enumerate(rows, start=2):
         for column in REQUIRED_COLUMNS + OPTIONAL_COLUMNS:
             text = (row.get(column) or "").strip()

@@ -100,8 +100,11 @@ def _scaled(base: Soil, soil: Soil, scale: float) -> Soil:
 
 #: The parameters `fit_soil` identifies by default.  Bounds: K over the range the
 #: literature reports for sands and simulants (0.2 mm – 6 cm, Wong 2008, Ding et al.
-#: 2011: 9.7–13.1 mm); the slip-sinkage weight up to where Lyasko's ratio would diverge
-#: at full slip; c₁ and c₂ beyond the ranges Ishigami et al. 2007 and Ding et al. 2011
+#: 2011: 9.7–13.1 mm); the slip-sinkage weight up to Lyasko's own 1 (more would dig out
+#: more soil than his argument carries away, and on the rover, where the law acts at every
+#: instant, it makes the wheels hop: measured on flat ground with the simulant fitted at
+#: 1.5 and 1.9, wheels lose contact and the mean slip turns negative); c₁ and c₂
+#: beyond the ranges Ishigami et al. 2007 and Ding et al. 2011
 #: report (0.18–0.43 and 0.10–0.41); the moduli within a factor 20 of the starting soil's;
 #: the rim's friction angle δ from 10° to 45° (the shear at a smooth rim is soil on metal,
 #: below the soil's internal φ of a shear-box test).
@@ -109,7 +112,7 @@ PARAMETERS = (
     Parameter("shear_modulus", 2e-4, 0.06, True, "m", "Janosi–Hanamoto shear modulus K",
               lambda base, s: s.shear_modulus,
               lambda base, s, v: dataclasses.replace(s, shear_modulus=v)),
-    Parameter("slip_sinkage", 0.0, 1.9, False, "-", "slip-sinkage weight a (Lyasko: 1)",
+    Parameter("slip_sinkage", 0.0, 1.0, False, "-", "slip-sinkage weight a (Lyasko: 1)",
               lambda base, s: s.slip_sinkage,
               lambda base, s, v: dataclasses.replace(s, slip_sinkage=v)),
     Parameter("max_stress_c1", 0.05, 0.6, False, "-", "θ_m = (c₁ + c₂·|s|)·θ₁: c₁",
@@ -213,7 +216,10 @@ class _Problem:
         soil = self.start
         for p, value in zip(self.parameters, u, strict=True):
             soil = p.set(self.start, soil, p.from_unit(float(value)))
-        return dataclasses.replace(soil, name=f"{self.start.name}_fit")
+        return dataclasses.replace(
+            soil, name=f"{self.start.name}_fit",
+            source=f"fitted by smac_gym.single_wheel.fit to {self.measurements.source}, from "
+                   f"{self.start.name} ({self.start.source})")
 
     def residuals(self, u: NDArray) -> NDArray[np.float64]:
         predicted = predict(self.soil(u), self.measurements)

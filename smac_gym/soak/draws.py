@@ -4,7 +4,7 @@ Everything a careful user might hand the env: every preset course and ground, a
 random friction coefficient, random `Soil` parameters inside and at the edges of
 the ranges `Soil` accepts, courses from `Terrain.from_profile` with random rigid
 parts, random sensor noise, reward weights and rates, and actions that are
-random, extreme or invalid.
+random, extreme or invalid; now and then another planet's gravity or any the env accepts.
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ from smac_gym.rover.ground import GROUND_PRESETS
 from smac_gym.rover.reward import MAX_WEIGHT
 from smac_gym.rover.sensors import MAX_NOISE_SCALE, MAX_NOISE_STD, NoiseModel
 from smac_gym.rover.soil import Soil
+from smac_gym.rover.state import GRAVITIES, MAX_GRAVITY
 from smac_gym.rover.terrain import FLAT_START_END, PRESETS, Terrain, course_grid
 
 ENV_IDS = ("smac_gym/RockerBogie-v0", "smac_gym/Crab-v0")
@@ -89,7 +90,10 @@ def draw_ground(rng: np.random.Generator) -> tuple[str, str | float | Soil]:
         return "friction", float(rng.uniform(0.1, 1.5))
     if u < 0.4:
         return "random_soil", random_soil(rng)
-    return "preset", str(rng.choice(list(GROUND_PRESETS)))
+    # a rigid preset one time in three, whatever the number of soils
+    rigid = [name for name, ground in GROUND_PRESETS.items() if ground.soil is None]
+    soils = [name for name, ground in GROUND_PRESETS.items() if ground.soil is not None]
+    return "preset", str(rng.choice(rigid if rng.random() < 1 / 3 else soils))
 
 
 def random_soil(rng: np.random.Generator) -> Soil:
@@ -125,6 +129,9 @@ def draw_settings(rng: np.random.Generator) -> tuple[str, dict[str, Any]]:
         settings["noise_model"] = NoiseModel(**{
             f.name: _log_uniform(rng, 1e-6, 2 * np.pi if f.name.endswith("resolution")
                                  else MAX_NOISE_STD) for f in fields(NoiseModel)})
+    if rng.random() < 0.3:  # another planet's, or any gravity the env accepts
+        settings["gravity"] = (str(rng.choice(list(GRAVITIES))) if rng.random() < 0.5
+                               else _log_uniform(rng, 0.1, MAX_GRAVITY))
     if rng.random() < 0.3:
         control_hz = float(rng.choice([5.0, 10.0, 20.0, 40.0, 60.0]))
         settings |= {"control_hz": control_hz,

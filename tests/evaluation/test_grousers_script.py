@@ -1,5 +1,6 @@
 """baselines/grousers.py: smooth and grousered wheels on sand (the full run is slow)."""
 
+import importlib.util
 import json
 import os
 import subprocess
@@ -16,13 +17,27 @@ def run(*args, timeout=900):
                           timeout=timeout, env={**os.environ, "MPLBACKEND": "Agg"})
 
 
+@pytest.fixture(scope="module")
+def grousers():
+    """The script as a module (it imports its sibling soil_checks.py, as when run)."""
+    sys.path.insert(0, str(SCRIPT.parent))
+    try:
+        spec = importlib.util.spec_from_file_location("grousers", SCRIPT)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        yield module
+    finally:
+        sys.path.remove(str(SCRIPT.parent))
+
+
 @pytest.mark.parametrize(("args", "message"), [
     (["--grounds", "mud"], "not a ground"), (["--grounds", "high"], "rigid"),
     (["--grouser", "0.005", "2.5"], "whole number"), (["--grouser", "0.2", "18"], "--grouser"),
     (["--seeds", "0"], "at least 1")])
-def test_bad_arguments_are_refused(args, message, tmp_path):
-    result = run(*args, "--out", str(tmp_path / "out"))
-    assert result.returncode == 2 and message in result.stderr
+def test_bad_arguments_are_refused(grousers, args, message, tmp_path, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        grousers.main([*args, "--out", str(tmp_path / "out")])
+    assert exit_info.value.code == 2 and message in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
 
 

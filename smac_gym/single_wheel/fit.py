@@ -273,7 +273,9 @@ class _Problem:
 
 
 def _starts(problem: _Problem, count: int) -> list[NDArray]:
-    """The starting soil's point, then a fixed low-discrepancy sequence over the box."""
+    """The starting soil's point, then ``count`` − 1 points of a golden-ratio recurrence from
+    it within the box's middle 70 % (the k-th also shifted by k / 2·count, so the points
+    depend on ``count``: a fixed set for each number of starts)."""
     first = np.array([min(max(p.to_unit(max(p.get(problem.start, problem.start), 1e-300)),
                               0.0), 1.0) for p in problem.parameters])
     points = [first]

@@ -35,7 +35,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from soil_checks import ENV_ID, RAMP_DEGREES, RAMP_LENGTH, RAMP_X, board, episode, ramp
+from soil_checks import ENV_ID, RAMP_DEGREES, board, episode, ramp_check
 from tqdm import tqdm
 
 import smac_gym  # noqa: F401  (registers the environments)
@@ -69,13 +69,7 @@ def flat(env: gym.Env, seeds: int) -> dict[str, Any]:
 
 
 def ramps(env: gym.Env) -> dict[str, Any]:
-    rows = []
-    for degrees in RAMP_DEGREES:
-        run = episode(env, 0, ramp(degrees))
-        on_ramp = [np.mean(info["slip_ratio"]) for info in run["infos"]
-                   if RAMP_X - 0.05 < info["wheel_centres"][0, 0] < RAMP_X + RAMP_LENGTH]
-        rows.append({"degrees": degrees, "climbed": run["success"],
-                     "mean_slip_on_ramp": float(np.mean(on_ramp)) if on_ramp else float("nan")})
+    rows = ramp_check(env)
     climbed = [row["degrees"] for row in rows if row["climbed"]]
     return {"rows": rows, "steepest": max(climbed) if climbed else None}
 

@@ -4,6 +4,7 @@
     python baselines/evaluate.py --terrains step hill --frictions high --episodes 10
     python baselines/evaluate.py --policies uniform smac oracle ppo --frictions high --episodes 10
     python baselines/evaluate.py --courses paper random:high     # the suite and random courses
+    python baselines/evaluate.py --courses pool       # the sand pool, smoothed and slack sand
 
 By default it runs the paper's suite (step, hill and smooth_step at high
 friction; step, hill and rocks on sand) for uniform speed, SMAC and its
@@ -76,6 +77,7 @@ from smac_gym.evaluation.episode import Trace
 from smac_gym.evaluation.summary import (
     METRICS,
     PAPER_SUITE,
+    POOL_SUITE,
     ROVERS,
     episode_cost,
     format_table,
@@ -119,6 +121,10 @@ class HelpWithDefaults(argparse.ArgumentDefaultsHelpFormatter):
         return action.help if action.default is None else super()._get_help_string(action)
 
 
+#: The names ``--courses`` takes for a suite of courses.
+SUITES = {"paper": PAPER_SUITE, "pool": POOL_SUITE}
+
+
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0],
                                      formatter_class=HelpWithDefaults)
@@ -135,8 +141,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                         help=f"grounds, from: {', '.join(GROUND_PRESETS)}, or a friction "
                              "coefficient μ (0.5)")
     parser.add_argument("--courses", nargs="+", metavar="TERRAIN:FRICTION",
-                        help="courses as pairs, e.g. random:high, or 'paper' for the paper's "
-                             "suite (instead of --terrains and --frictions)")
+                        help="courses as pairs, e.g. random:high, 'paper' for the paper's "
+                             "suite or 'pool' for its sand pool on both sand states (instead "
+                             "of --terrains and --frictions)")
     parser.add_argument("--episodes", type=int, default=4,
                         help="seeds per policy and course (the committed tables: 12)")
     parser.add_argument("--seed", type=int, default=0, help="first seed")
@@ -177,11 +184,11 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
             parser.error("--courses replaces --terrains and --frictions: give one or the other")
         for course in args.courses:
             terrain, _, friction = course.partition(":")
-            if course == "paper":
+            if course in SUITES:
                 continue
             if terrain not in PRESETS or not friction:
-                parser.error(f"--courses: {course!r} is not 'paper' or TERRAIN:FRICTION with a "
-                             f"terrain from: {', '.join(PRESETS)}")
+                parser.error(f"--courses: {course!r} is not {' or '.join(map(repr, SUITES))} or "
+                             f"TERRAIN:FRICTION with a terrain from: {', '.join(PRESETS)}")
             try:
                 ground_spec(friction)
             except (ValueError, TypeError) as error:
@@ -238,7 +245,7 @@ def courses(args: argparse.Namespace) -> list[tuple[str, str]]:
         pairs: list[tuple[str, str]] = []
         for course in args.courses:
             terrain, _, friction = course.partition(":")
-            for pair in PAPER_SUITE if course == "paper" else [(terrain, friction)]:
+            for pair in SUITES.get(course, [(terrain, friction)]):
                 if pair not in pairs:
                     pairs.append(pair)
         return pairs

@@ -112,10 +112,19 @@ def run_episode(
         "mean_reward": total,
         "peak_wheel_torque": metrics.peak_wheel_torque(infos),
         "peak_normal_force": metrics.peak_normal_force(infos),
+        "cost_of_transport": metrics.cost_of_transport(infos, rover.geometry.mass,
+                                                       rover.gravity),
+        "peak_sinkage_mm": nan,
+        "mean_sinkage_mm": nan,
+        "dug_in_share": nan,
         "terrain_rmse_cm": nan,
         "localization_rmse_cm": nan,
         "contact_angle_rmse_deg": nan,
     }
+    if rover.ground.soil is not None:
+        result["peak_sinkage_mm"] = 1000 * metrics.peak_sinkage(infos)
+        result["mean_sinkage_mm"] = 1000 * metrics.mean_sinkage(infos)
+        result["dug_in_share"] = metrics.dig_in_share(infos)
     if angle_errors:
         result["contact_angle_rmse_deg"] = float(np.degrees(metrics.rmse(
             metrics.finite(np.concatenate(angle_errors)))))

@@ -16,8 +16,16 @@ Definitions (per episode):
   wheel in contact, pooled, rad;
 * time to goal: simulated seconds until the goal line (successful episodes);
 * peak wheel torque and peak normal force: the largest |τ| (N·m, mean over a
-  control step) and contact normal force (N) of any wheel: damage proxies.
+  control step) and contact normal force (N) of any wheel: damage proxies;
+* cost of transport: the motor energy over m·g·distance (-), the rover's mass m
+  and gravity g: energy per metre made comparable across rovers and planets;
+* on soil (``info["sinkage"]``, the depth below the soil surface at the end of
+  each step): peak sinkage, the deepest any wheel went, m; mean sinkage, over
+  the steps and wheels on the soil (a wheel on a rigid obstacle or in the air
+  reads 0 and is left out), m; and the dug-in share, the share of the steps at
+  which some wheel is deeper than `DIG_IN_DEPTH`.
 """
+
 
 from __future__ import annotations
 
@@ -26,6 +34,10 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+#: A wheel deeper than this has dug itself in, m: about twice the rover's static sinkage on
+#: the slack sand (17 mm), which only a slipping wheel's slip-sinkage reaches.
+DIG_IN_DEPTH = 0.03
 
 
 def slip_per_meter(infos: Sequence[dict[str, Any]], dt: float) -> float:
@@ -52,6 +64,33 @@ def peak_wheel_torque(infos: Sequence[dict[str, Any]]) -> float:
 def peak_normal_force(infos: Sequence[dict[str, Any]]) -> float:
     """Largest wheel contact normal force of the episode, N."""
     return float(max(info["contact_normal_force"].max() for info in infos))
+
+
+def cost_of_transport(infos: Sequence[dict[str, Any]], mass: float, gravity: float) -> float:
+    """Motor energy over m·g·distance travelled (-): ``mass`` kg, ``gravity`` m/s²."""
+    distance = max(infos[-1]["distance_travelled"], 1e-9)
+    return sum(info["energy"] for info in infos) / (mass * gravity * distance)
+
+
+def _sinkages(infos: Sequence[dict[str, Any]]) -> NDArray[np.float64]:
+    return np.array([info["sinkage"] for info in infos], dtype=np.float64)
+
+
+def peak_sinkage(infos: Sequence[dict[str, Any]]) -> float:
+    """The deepest any wheel sank in the episode, m."""
+    return float(_sinkages(infos).max())
+
+
+def mean_sinkage(infos: Sequence[dict[str, Any]]) -> float:
+    """Mean sinkage of the wheels on the soil, over steps and wheels, m (NaN if none ever was)."""
+    sinkage = _sinkages(infos)
+    on_soil = sinkage[sinkage > 0.0]
+    return float(on_soil.mean()) if len(on_soil) else float("nan")
+
+
+def dig_in_share(infos: Sequence[dict[str, Any]], depth: float = DIG_IN_DEPTH) -> float:
+    """The share of the steps at which some wheel is deeper than ``depth`` m."""
+    return float(np.mean(_sinkages(infos).max(axis=1) > depth))
 
 
 def profile_rmse(

@@ -30,15 +30,23 @@ PAPER_SUITE: tuple[tuple[str, str], ...] = (
     ("step", "high"), ("hill", "high"), ("smooth_step", "high"),
     ("step", "sand"), ("hill", "sand"), ("rocks", "sand"),
 )
+#: The paper's sand pool on the soil model: its brick step, wooden hill and stones (rigid,
+#: lying on the sand) on the sand smoothed and on the slack sand.
+POOL_SUITE: tuple[tuple[str, str], ...] = tuple(
+    (terrain, sand) for sand in ("sand_smoothed", "sand_slack")
+    for terrain in ("brick_step", "wooden_hill", "stones"))
 #: Per-episode metrics, in table order.
 METRICS = ("success_rate", "slip_per_meter", "energy_per_meter", "time_to_goal", "mean_reward",
-           "peak_wheel_torque", "peak_normal_force", "terrain_rmse_cm", "localization_rmse_cm",
+           "peak_wheel_torque", "peak_normal_force", "cost_of_transport", "peak_sinkage_mm",
+           "mean_sinkage_mm", "dug_in_share", "terrain_rmse_cm", "localization_rmse_cm",
            "contact_angle_rmse_deg")
 #: An episode's expected cost on soil, in rigid-ground episodes (the soil model runs at
 #: every physics step, and soil episodes are longer): for ordering work and for ETAs.
 SOIL_COST = 3.0
-#: Metrics of one estimator: a table shows their column only if some row has them.
-ESTIMATE_METRICS = ("contact_angle_rmse_deg",)
+#: Metrics a table shows a column for only if some row has them: one estimator's, the soil's,
+#: and those that runs before them (an ``episodes.csv`` without their column) do not have.
+OPTIONAL_METRICS = ("contact_angle_rmse_deg", "cost_of_transport", "peak_sinkage_mm",
+                    "mean_sinkage_mm", "dug_in_share")
 
 
 def ground_spec(friction: str) -> str | float:
@@ -103,8 +111,8 @@ def summarize(policy_name: str, terrain: str, friction: str, rover: str,
     where it never applies), and ``per_episode``."""
     row: dict[str, Any] = {"rover": rover, "policy": policy_name, "terrain": terrain,
                            "friction": friction, "episodes": len(per_episode)}
-    for key in METRICS:
-        values = [r[key] for r in per_episode]
+    for key in METRICS:  # an episode of an older run may lack a metric added since
+        values = [r.get(key, math.nan) for r in per_episode]
         row[key] = _mean(values)
         row[f"{key}_ci95"] = _ci(values)
     row["per_episode"] = per_episode
@@ -128,14 +136,18 @@ def evaluate(
 
 def format_table(rows: list[dict[str, Any]]) -> str:
     """The rows as a Markdown table, mean ± 95 % CI ("—" where a metric does not apply;
-    "(n = 1)" in place of the CI for a row of one episode, which has none; the contact-angle
-    RMSE's column only where some row has it)."""
+    "(n = 1)" in place of the CI for a row of one episode, which has none; the columns of
+    `OPTIONAL_METRICS` only where some row has them)."""
     columns = [("slip_per_meter", "slip per m", 3), ("energy_per_meter", "energy per m (J)", 1),
                ("time_to_goal", "time to goal (s)", 1), ("mean_reward", "return", 1),
+               ("cost_of_transport", "cost of transport", 3),
+               ("peak_sinkage_mm", "peak sinkage (mm)", 1),
+               ("mean_sinkage_mm", "mean sinkage (mm)", 1),
+               ("dug_in_share", "dug in (share of time)", 2),
                ("terrain_rmse_cm", "terrain RMSE (cm)", 2),
                ("localization_rmse_cm", "localization RMSE (cm)", 2),
                ("contact_angle_rmse_deg", "contact-angle RMSE (°)", 2)]
-    columns = [c for c in columns if c[0] not in ESTIMATE_METRICS
+    columns = [c for c in columns if c[0] not in OPTIONAL_METRICS
                or any(row.get(c[0]) is not None for row in rows)]
     rovers = len({row["rover"] for row in rows}) > 1
     header = ("| rover " if rovers else "") + "| policy | terrain | friction | success | " + \

@@ -169,6 +169,8 @@ class RoverGeometry:
     drive_speed_gain: float = float("inf")
     """N·m per rad/s: the stiffness of each wheel's speed servo, τ = K·(ω* − ω)
     clipped to the wheel joint's effort limit (``<smac_gym><drive speed_gain>``)."""
+    mass: float = float("nan")
+    """kg: the rover's mass, the sum of its links' ``<inertial><mass>``."""
     _parent_joint: Mapping[str, JointSpec] = field(repr=False, default_factory=dict)
 
     @classmethod
@@ -216,6 +218,7 @@ class RoverGeometry:
             wheel_width=widths.pop(),
             drive_inertia=drive_inertia,
             drive_speed_gain=speed_gain,
+            mass=sum(float(m.get("value", "0")) for m in robot.findall("link/inertial/mass")),
             _parent_joint={j.child: j for j in joints.values()},
         )
 

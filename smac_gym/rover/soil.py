@@ -123,6 +123,13 @@ class Soil:
             soil's internal φ (soil on soil; soil–metal friction is commonly
             one half to three quarters of it); ``None``: φ.  Grousers shear the
             soil on soil at their tips, at φ (`smac_gym.rover.wheel`).
+        preconsolidation: p_c, Pa: the pressure the soil bed was compacted to
+            before the run (a levelled, pressed sand bed; 0: loose, as
+            deposited).  The soil went down the Bekker curve to the plastic depth
+            d_c with Bekker(d_c) = p_c (`preconsolidation_depth`) and was levelled
+            there: under its surface it reloads along the multipass model's
+            stiff elastic line up to p_c, then follows Bekker's law on from d_c,
+            as a rut d_c deep that covers the whole bed would.
         source: where the values come from.
 
     Raises:
@@ -143,6 +150,7 @@ class Soil:
     max_stress_angle: tuple[float, float] = THETA_M
     slip_sinkage: float = 1.0
     rim_friction_angle: float | None = None
+    preconsolidation: float = 0.0
     source: str = ""
 
     def __post_init__(self) -> None:
@@ -165,6 +173,14 @@ class Soil:
         if self.rim_friction_angle is not None:
             real(where + "rim_friction_angle (degrees)", self.rim_friction_angle, 0.0, 90.0,
                  high_open=True)
+        real(where + "preconsolidation (Pa)", self.preconsolidation, 0.0, 1e9, low_open=False)
+
+    def preconsolidation_depth(self, width: float) -> float:
+        """d_c, m: the plastic depth the `preconsolidation` pressure pressed the soil to under a
+        plate ``width`` m wide (Bekker's law inverted; 0 for a loose soil)."""
+        if not self.preconsolidation:
+            return 0.0
+        return (self.preconsolidation / self.bekker_modulus(width)) ** (1.0 / self.n)
 
     def bekker_modulus(self, width: float) -> float:
         """k_c/b + k_φ for a wheel ``width`` m wide, N/m^(n+2)."""
@@ -213,16 +229,50 @@ class Soil:
             raise ValueError(f"{path}: {error}") from None
 
 
+def bolton_friction_angle(critical_angle: float, relative_density: float) -> float:
+    """A sand's peak friction angle at a relative density, degrees (Bolton 1986,
+    Géotechnique 36(1):65–78, triaxial): φ = φ_cv + 3·I_R with the relative dilatancy
+    index I_R = 5·D_R − 1 clipped to [0, 4] (his form below 150 kPa of mean stress, as
+    under a rover's wheels).
+
+    Args:
+        critical_angle: φ_cv, the sand's critical-state friction angle, degrees.
+        relative_density: D_R in [0, 1].
+    """
+    index = min(max(5.0 * real("relative density", relative_density, 0.0, 1.0,
+                               low_open=False) - 1.0, 0.0), 4.0)
+    return float(critical_angle) + 3.0 * index
+
+
+#: The sand pool's two states (``docs/soil.md``, "The sand pool"): one sand, Wong's dry sand,
+#: loose as published (D_R 0.2: its φ of 28° is the critical-state angle, I_R = 0), and
+#: smoothed: levelled with a board pressed at `SMOOTHED_PRESSURE`, denser (D_R 0.5).
+SLACK_DENSITY, SMOOTHED_DENSITY = 0.2, 0.5
+#: The pressure the levelling board pressed the smoothed sand to, Pa (a 1 m × 0.1 m
+#: board leaned on with 200 N: an assumption, the paper does not say how it smoothed).
+SMOOTHED_PRESSURE = 2e3
+_DRY_SAND = dict(n=1.1, k_c=0.99e3, k_phi=1528.43e3, cohesion=1.04e3, shear_modulus=0.01)
+
 #: The soils of the reference data (``docs/soil.md``), each with its source and what in it
 #: is an estimate.  Janosi K of the sands and GRC-1: 1 cm, the value of Chrono's SCM demos
 #: for sand (LETE sand's and GRC-1's sources give none).  Two planetary regoliths:
 #: Chrono's lunar set and NASA's GRC-1 simulant.
 SOIL_PRESETS: dict[str, Soil] = {
     "dry_sand": Soil(
-        "dry_sand", n=1.1, k_c=0.99e3, k_phi=1528.43e3, cohesion=1.04e3,
-        friction_angle=28.0, shear_modulus=0.01,
+        "dry_sand", **_DRY_SAND, friction_angle=28.0,
         source="Wong, Theory of Ground Vehicles (2008), dry sand (Land Locomotion Lab); "
                "K = 1 cm as in Project Chrono's SCM vehicle demos (see docs/soil.md)"),
+    "sand_slack": Soil(
+        "sand_slack", **_DRY_SAND, friction_angle=bolton_friction_angle(28.0, SLACK_DENSITY),
+        source="the sand pool's slack sand: Wong's dry sand as published (the dry_sand "
+               "preset), read as loose (D_R 0.2, Bolton's I_R = 0: its 28° is φ_cv)"),
+    "sand_smoothed": Soil(
+        "sand_smoothed", **_DRY_SAND,
+        friction_angle=bolton_friction_angle(28.0, SMOOTHED_DENSITY),
+        preconsolidation=SMOOTHED_PRESSURE,
+        source="the sand pool's smoothed sand: Wong's dry sand levelled with a board at "
+               "2 kPa (an assumption: the compacted bed reloads on the multipass model's "
+               "elastic line) and denser, D_R 0.5 (an assumption), φ 32.5° by Bolton 1986"),
     "lete_sand": Soil(
         "lete_sand", n=0.79, k_c=102e3, k_phi=5301e3, cohesion=1.3e3,
         friction_angle=31.1, shear_modulus=0.01,
@@ -310,7 +360,8 @@ def wheel_soil_forces(
         radius: wheel radius r, m.
         width: wheel width b, m.
         sinkage: depth of each wheel's lowest point below the undisturbed soil
-            surface, m (≤ 0: not in contact; at most `MAX_SINKAGE` radii).
+            surface (a compacted bed's levelled surface, `Soil.preconsolidation`),
+            m (≤ 0: not in contact; at most `MAX_SINKAGE` radii).
         slip: slip ratio s in [−1, 1] (positive: the rim runs faster than the
             wheel travels, driving; negative: skidding).
         rut_depth: plastic sinkage the soil ahead of the wheel already carries
@@ -341,6 +392,10 @@ def wheel_soil_forces(
     z = np.minimum(np.maximum(z, 0.0), MAX_SINKAGE * r)
     s = np.minimum(np.maximum(s, -1.0), 1.0)
     d = np.minimum(np.maximum(d, 0.0), z)
+    if soil.preconsolidation:  # the bed's compaction: a rut d_c deep under the whole surface
+        preload = soil.preconsolidation_depth(b)
+        z = np.where(z > 0.0, np.minimum(z + preload, MAX_SINKAGE * r), 0.0)
+        d = np.minimum(d + preload, z)
     integrals = _arc_integrals(soil, r, b, z, s, d, wheel)
     theta_e = _entry_angle(r, z - d)
     forces = _assemble(soil, r, integrals, theta_e, lat, m, roll)
@@ -466,6 +521,7 @@ class SoilTable:
         self._nodes: list[tuple[float, ...]] = [tuple(row) for row in integrals.T.tolist()]
         self._strides = ((TABLE_S + 1) * (TABLE_RUT + 1), TABLE_RUT + 1)
         self._k = soil.bekker_modulus(self.width)
+        self._preload = soil.preconsolidation_depth(self.width)
         self._sideways = -0.5 * r / soil.shear_modulus
         #: the memory the table holds, bytes (its nodes: a list of tuples of six floats)
         self.nbytes = sys.getsizeof(self._nodes) + len(self._nodes) * (
@@ -508,6 +564,8 @@ class SoilTable:
         r = self.radius
         if z <= 0.0:
             return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        if self._preload:  # a compacted bed (`Soil.preconsolidation`)
+            z, d = z + self._preload, d + self._preload
         z = z if z < MAX_SINKAGE * r else MAX_SINKAGE * r
         d = 0.0 if d < 0.0 else (d if d < z else z)
         s = -1.0 if s < -1.0 else (s if s < 1.0 else 1.0)

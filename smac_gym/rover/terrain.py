@@ -20,6 +20,22 @@ Presets (the paper's obstacles, at the research rover's scale):
                 environment's ``np_random``, independently per side half the time
 =============== =============================================================
 
+The paper's sand pool (its obstacles, rigid even on a soil ground; on a rigid
+ground the same shapes):
+
+=============== =============================================================
+``brick_step``  a row of bricks laid flat on the ground, up and down: 6.5 cm
+                high (a brick's thickness, the common 215 × 102.5 × 65 mm
+                format), three bricks long (0.665 m with 1 cm joints)
+``wooden_hill`` the ``hill``'s shape as a rigid (wooden) bump lying on the ground
+``stones``      partly buried stones: rounded caps of buried ellipsoids, 3.5 to
+                6 cm proud of the ground, steep where they leave the sand,
+                different under each side
+=============== =============================================================
+
+On a soil ground the indoor presets' ``step`` is a rigid 8 cm ledge and the
+``rocks`` are rigid; ``hill`` and ``smooth_step`` are soil.
+
 The true wheel-centre path (the ground dilated by a disc of the wheel radius,
 SMAC assumption 2) is `Terrain.wheel_centre_path`.
 """
@@ -342,12 +358,40 @@ def _rocks(x: NDArray) -> tuple[NDArray, NDArray, NDArray]:
     return x, left, right
 
 
+#: The brick step: a brick's thickness, and three bricks' length with their joints, m.
+BRICK_HEIGHT, BRICK_ROW = 0.065, 3 * 0.215 + 2 * 0.01
+
+
+def _brick_step(x: NDArray) -> tuple[NDArray, NDArray, None]:
+    on = (x >= OBSTACLE_X) & (x < OBSTACLE_X + BRICK_ROW)
+    return x, np.where(on, BRICK_HEIGHT, 0.0), None
+
+
+def _stone(x: NDArray, start: float, length: float, proud: float, buried: float) -> NDArray:
+    """A stone as an ellipsoid buried to ``buried`` m of its height: its cap, ``proud`` m high
+    and ``length`` m long at the ground line, from ``start`` (relative to OBSTACLE_X)."""
+    height = proud + buried  # the ellipse's semi-axis, through its centre ``buried`` down
+    half = 0.5 * length / np.sqrt(1.0 - (buried / height) ** 2)  # its horizontal semi-axis
+    u = (x - (OBSTACLE_X + start + 0.5 * length)) / half
+    return np.maximum(height * np.sqrt(np.maximum(1.0 - u * u, 0.0)) - buried, 0.0)
+
+
+def _stones(x: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+    # buried to about their cap's height: they leave the sand at 45°–65°
+    left = _stone(x, 0.0, 0.16, 0.055, 0.04) + _stone(x, 0.55, 0.12, 0.035, 0.03)
+    right = _stone(x, 0.25, 0.20, 0.045, 0.05) + _stone(x, 0.75, 0.14, 0.06, 0.035)
+    return x, left, right
+
+
 _PROFILES: dict[str, Callable[[NDArray], tuple[NDArray, NDArray, NDArray | None]]] = {
     "flat": _flat,
     "step": _step,
     "hill": _hill,
     "smooth_step": _smooth_step,
     "rocks": _rocks,
+    "brick_step": _brick_step,
+    "wooden_hill": _hill,
+    "stones": _stones,
 }
 def _no_rigid(x: NDArray, left: NDArray, right: NDArray | None) -> tuple[NDArray, NDArray | None]:
     return np.zeros(len(x), dtype=bool), None if right is None else np.zeros(len(x), dtype=bool)
@@ -364,7 +408,8 @@ def _raised_rigid(x: NDArray, left: NDArray,
 _RIGID: dict[str, Callable[[NDArray, NDArray, NDArray | None],
                            tuple[NDArray, NDArray | None]]] = {
     "flat": _no_rigid, "step": _raised_rigid, "hill": _no_rigid, "smooth_step": _no_rigid,
-    "rocks": _raised_rigid,
+    "rocks": _raised_rigid, "brick_step": _raised_rigid, "wooden_hill": _raised_rigid,
+    "stones": _raised_rigid,
 }
 
 #: Valid preset names for `Terrain.preset` and the environment's ``terrain`` option.

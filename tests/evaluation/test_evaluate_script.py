@@ -251,3 +251,8 @@ def test_courses_name_pairs_and_the_paper_suite_once_each(tmp_path):
     args = evaluate.parse_args(["--courses", "paper", "random:high", "hill:high",
                                 "--out", str(tmp_path)])
     assert evaluate.courses(args) == [*evaluate.PAPER_SUITE, ("random", "high")]
+    args = evaluate.parse_args(["--courses", "pool", "brick_step:sand_slack", "--out",
+                                str(tmp_path)])
+    pool = evaluate.courses(args)
+    assert pool == list(evaluate.POOL_SUITE) and len(pool) == 6
+    assert {friction for _, friction in pool} == {"sand_smoothed", "sand_slack"}

@@ -74,3 +74,51 @@ def test_the_stratified_bootstrap_ci_brackets_the_iqm():
     assert low < metrics.iqm(scores) < high
     assert scores.min() <= low and high <= scores.max()
     assert metrics.stratified_bootstrap_ci(np.ones((3, 2))) == (1.0, 1.0)
+
+
+def test_cost_of_transport_is_energy_over_weight_times_distance():
+    infos = _infos([0.0, 0.0], [30.0, 50.0], distance=4.0)
+    # 80 J over 10 kg · 2 m/s² · 4 m
+    assert metrics.cost_of_transport(infos, mass=10.0, gravity=2.0) == pytest.approx(1.0)
+
+
+def test_sinkage_metrics_leave_out_the_wheels_off_the_soil():
+    deep = metrics.DIG_IN_DEPTH + 0.01
+    infos = [{"sinkage": np.array([0.01, 0.02, 0.0, 0.0, 0.0, 0.0])},
+             {"sinkage": np.array([deep, 0.01, 0.0, 0.0, 0.0, 0.0])},
+             {"sinkage": np.zeros(6)}, {"sinkage": np.array([0.01, 0, 0, 0, 0, 0.01])}]
+    assert metrics.peak_sinkage(infos) == pytest.approx(deep)
+    # the six wheel-steps on the soil, not the eighteen on a board or in the air
+    assert metrics.mean_sinkage(infos) == pytest.approx((0.05 + deep + 0.01) / 6)
+    assert metrics.dig_in_share(infos) == pytest.approx(0.25)
+    assert metrics.dig_in_share(infos, depth=0.015) == pytest.approx(0.5)
+    assert np.isnan(metrics.mean_sinkage([{"sinkage": np.zeros(6)}]))
+
+
+def test_a_soil_episode_reports_its_sinkage_and_a_rigid_one_none():
+    from smac_gym.evaluation.summary import run_seeds
+
+    (rigid,), _ = run_seeds("uniform", "flat", "high", [0])
+    assert np.isnan(rigid["peak_sinkage_mm"]) and 0.0 < rigid["cost_of_transport"] < 1.0
+    (sand,), _ = run_seeds("uniform", "wooden_hill", "sand_slack", [0])
+    # about the 17 mm static sinkage on the flat, deeper on the hill's far side and at rest
+    assert 12.0 < sand["mean_sinkage_mm"] < sand["peak_sinkage_mm"] < 80.0
+    assert 0.0 <= sand["dug_in_share"] < 0.5
+    assert sand["cost_of_transport"] > rigid["cost_of_transport"]
+
+
+def test_a_table_shows_the_soil_columns_only_where_some_row_has_them():
+    rigid, _ = evaluate("uniform", "flat", "high", episodes=1)
+    assert "cost of transport" in format_table([rigid])
+    assert "sinkage" not in format_table([rigid])
+    # an episode of a run from before a metric existed lacks it: no column, no error
+    from smac_gym.evaluation.summary import summarize
+
+    old = [{k: v for k, v in e.items() if k not in metrics_added()} for e in
+           rigid["per_episode"]]
+    table = format_table([summarize("uniform", "flat", "high", "rocker_bogie", old)])
+    assert "cost of transport" not in table and "| uniform | flat | high | 100% |" in table
+
+
+def metrics_added():
+    return ("cost_of_transport", "peak_sinkage_mm", "mean_sinkage_mm", "dug_in_share")

@@ -10,6 +10,7 @@ from smac_gym.rover.soil import (
     SOIL_PRESETS,
     THETA_M,
     Soil,
+    bolton_friction_angle,
     equilibrium,
     slip_sinkage_factor,
     soil_table,
@@ -24,7 +25,10 @@ def textbook(soil, r, b, z, s, points=20001, grouser_height=0.0, grousers=0):
     """Wong–Reece with Lyasko's slip-sinkage, written out plainly on a fine grid (N, N, N·m).
 
     With grousers: the shear on the cylinder through the tips, r_s = r + λ·h, soil on soil,
-    where λ = min(1, N·θ₁/2π) (`smac_gym.rover.wheel`); else at the rim, at δ.
+    where λ = min(1, N·θ₁/2π) (`smac_gym.rover.wheel`); else at the rim, at δ.  On a
+    compacted bed (`Soil.preconsolidation`) the soil under the surface was pressed d_c deep
+    before: Bekker's stress of the depth below the loose surface, d_c higher, capped by the
+    elastic reload E·(depth below the bed's surface).
     """
     c1, c2 = soil.max_stress_angle
     theta_1 = math.acos(1 - z / r)
@@ -34,8 +38,11 @@ def textbook(soil, r, b, z, s, points=20001, grouser_height=0.0, grousers=0):
                           theta_1 - theta / theta_m * (theta_1 - theta_m))
     a = soil.slip_sinkage * abs(s)
     factor = (1 + a) / (1 - 0.5 * a)
-    sigma = (soil.k_c / b + soil.k_phi) * (r * (np.cos(equivalent) - math.cos(theta_1))
-                                           / factor) ** soil.n
+    below = r * (np.cos(equivalent) - math.cos(theta_1))  # the rim's depth below the surface
+    preload = soil.preconsolidation_depth(b)
+    sigma = (soil.k_c / b + soil.k_phi) * ((below + preload) / factor) ** soil.n
+    if preload:
+        sigma = np.minimum(sigma, soil.elastic_modulus * below)
     engaged = min(grousers * theta_1 / (2 * math.pi), 1.0)
     rs = r + engaged * grouser_height
     rim = soil.friction_angle if soil.rim_friction_angle is None else soil.rim_friction_angle
@@ -122,7 +129,8 @@ def test_at_rest_there_is_no_shear_and_no_compaction_resistance():
 @pytest.mark.parametrize(("field", "value"), [
     ("k_phi", -1.0), ("k_phi", 0.0), ("k_c", -5.0), ("n", 0.0), ("cohesion", -1.0),
     ("friction_angle", 0.0), ("friction_angle", 90.0), ("friction_angle", float("nan")),
-    ("shear_modulus", 0.0), ("elastic_modulus", -1.0),
+    ("shear_modulus", 0.0), ("elastic_modulus", -1.0), ("preconsolidation", -1.0),
+    ("preconsolidation", float("inf")),
 ])
 def test_non_physical_soils_are_refused(field, value):
     params = {"name": "bad", "n": 1.0, "k_c": 1e3, "k_phi": 1e6, "cohesion": 0.0,
@@ -133,7 +141,7 @@ def test_non_physical_soils_are_refused(field, value):
 
 CALIBRATED = Soil("calibrated", n=1.1, k_c=47e3, k_phi=7.5e6, cohesion=250.0,
                   friction_angle=31.9, shear_modulus=0.003, max_stress_angle=(0.38, 0.24),
-                  slip_sinkage=1.9, rim_friction_angle=22.0)
+                  slip_sinkage=1.9, rim_friction_angle=22.0, preconsolidation=1500.0)
 
 
 @pytest.mark.parametrize(("z", "s", "height", "count"), [
@@ -254,8 +262,10 @@ def test_the_tables_scalar_assembly_is_the_array_versions(soil, monkeypatch):
     for _ in range(100):
         z, s, share = rng.uniform(0.002, 0.2), rng.uniform(-1, 1), rng.choice([0.0, 0.5, 0.95])
         lat, m, roll = rng.uniform(-0.5, 0.5), rng.uniform(0, 1), rng.uniform(0, 1)
-        clipped = min(z, soil_module.MAX_SINKAGE * R)  # as both versions clip them
-        rut = min(share * z, clipped)
+        # as both versions shift them (a compacted bed) and clip them
+        preload = params.preconsolidation_depth(B)
+        clipped = min(z + preload, soil_module.MAX_SINKAGE * R)
+        rut = min(share * z + preload, clipped)
         exact_integrals = soil_module._arc_integrals(params, R, B, np.array([clipped]),
                                                      np.array([s]), np.array([rut]))[:, 0]
         monkeypatch.setattr(table, "integrals", lambda *_, exact=exact_integrals: list(exact))
@@ -283,3 +293,53 @@ def test_the_table_cache_is_bounded_by_bytes():
     assert sum(t.nbytes for t in kept.values()) <= soil_module.TABLE_CACHE_BYTES
     assert list(kept)[-1][0] is others[-1] and (others[0], R, B) not in kept  # oldest out
     assert (SAND, R, B) not in kept and len(kept) >= 2
+
+
+SMOOTHED, SLACK = SOIL_PRESETS["sand_smoothed"], SOIL_PRESETS["sand_slack"]
+
+
+def test_a_compacted_bed_is_the_loose_soil_with_a_rut_under_its_whole_surface():
+    """The definition: a wheel z deep in a bed pressed d_c deep feels what it would feel
+    z + d_c deep in the loose soil, in a rut d_c deep."""
+    loose = dataclasses.replace(SMOOTHED, preconsolidation=0.0)
+    preload = SMOOTHED.preconsolidation_depth(B)
+    assert (SMOOTHED.preconsolidation / SMOOTHED.bekker_modulus(B)) == pytest.approx(
+        preload ** SMOOTHED.n)
+    z, s, rut = np.array([0.004, 0.012, 0.03]), np.array([0.0, 0.3, -0.2]), 0.002
+    bed = wheel_soil_forces(SMOOTHED, R, B, z, s, rut)
+    same = wheel_soil_forces(loose, R, B, z + preload, s, rut + preload)
+    for name in ("normal_force", "drawbar_pull", "resistive_torque", "peak_stress"):
+        np.testing.assert_allclose(getattr(bed, name), getattr(same, name), rtol=1e-12)
+    # out of the soil it feels nothing
+    assert wheel_soil_forces(SMOOTHED, R, B, 0.0, 0.2).normal_force == 0.0
+
+
+def test_a_compacted_bed_carries_light_loads_on_its_elastic_line_and_heavy_ones_sink():
+    def sinkage(soil, load):
+        return float(equilibrium(soil, R, B, load, 0.0)[0][0])
+
+    # a light load, its stress near the bed's 2 kPa, dents the bed a fraction of the loose sand
+    assert sinkage(SMOOTHED, 1.0) < sinkage(SLACK, 1.0) / 5
+    # the rover's wheel load (about 25 N, 14 kPa) sinks it, less deep than the loose sand
+    heavy, loose = sinkage(SMOOTHED, 25.0), sinkage(SLACK, 25.0)
+    preload = SMOOTHED.preconsolidation_depth(B)
+    assert loose - 1.5 * preload < heavy < loose - 0.5 * preload
+
+
+def test_the_pools_two_sands_are_one_sand_at_two_densities():
+    for field in ("n", "k_c", "k_phi", "cohesion", "shear_modulus"):
+        assert getattr(SMOOTHED, field) == getattr(SLACK, field) == getattr(SAND, field)
+    assert SLACK.friction_angle == SAND.friction_angle == 28.0 and SLACK.preconsolidation == 0.0
+    assert SMOOTHED.friction_angle == pytest.approx(32.5) and SMOOTHED.preconsolidation == 2e3
+    # the smoothed sand carries the rover shallower and pulls harder at the same slip
+    pull = [float(equilibrium(soil, R, B, 25.0, 0.2)[1].drawbar_pull[0])
+            for soil in (SMOOTHED, SLACK)]
+    assert pull[0] > 1.5 * pull[1] > 0
+
+
+def test_boltons_friction_angle():
+    assert bolton_friction_angle(33.0, 0.2) == 33.0  # at or below D_R 0.2, no dilatancy
+    assert bolton_friction_angle(33.0, 0.5) == pytest.approx(37.5)
+    assert bolton_friction_angle(33.0, 1.0) == pytest.approx(45.0)  # I_R capped at 4
+    with pytest.raises(ValueError, match="relative density"):
+        bolton_friction_angle(33.0, 1.2)

@@ -29,6 +29,25 @@ def test_obstacle_heights():
     assert not np.allclose(rocks.z_left, rocks.z_right)  # a different rock per side
 
 
+def test_the_sand_pool_obstacles_are_rigid_and_shaped_as_documented():
+    bricks = Terrain.preset("brick_step")
+    assert bricks.height(1.3) == pytest.approx(0.065) and bricks.height(1.7) == 0.0
+    on_bricks = np.flatnonzero(bricks.z_left > 0)
+    assert bricks.rigid_left[on_bricks].all() and not bricks.rigid_left[bricks.z_left == 0].any()
+    assert (on_bricks[-1] - on_bricks[0] + 1) * RESOLUTION == pytest.approx(0.67, abs=0.011)
+    # the wooden hill is the hill's shape, rigid; the indoor hill stays soil on a soil ground
+    wood, hill = Terrain.preset("wooden_hill"), Terrain.preset("hill")
+    assert np.array_equal(wood.z_left, hill.z_left) and not hill.rigid_left.any()
+    assert np.array_equal(wood.rigid_left, wood.z_left > 1e-9)
+    stones = Terrain.preset("stones")
+    assert not np.allclose(stones.z_left, stones.z_right)  # different stones per side
+    for z, rigid in ((stones.z_left, stones.rigid_left), (stones.z_right, stones.rigid_right)):
+        assert 0.035 <= z.max() <= 0.06 and np.array_equal(rigid, z > 1e-9)
+        # partly buried: they leave the ground steeply, where a stone on the surface would not
+        slope = np.degrees(np.arctan(np.abs(np.diff(z)) / RESOLUTION))
+        assert 45.0 < slope.max() < 70.0
+
+
 def test_unknown_preset_lists_the_valid_ones():
     with pytest.raises(ValueError, match="smooth_step"):
         Terrain.preset("moon")

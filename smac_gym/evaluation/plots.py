@@ -277,3 +277,26 @@ def grouser_effect(runs: Sequence[dict[str, Any]], seeds: int, path: Path) -> Pa
     board_ax.legend(fontsize=7)
     fig.suptitle("Uniform speed, rocker-bogie: smooth and grousered wheels", fontsize=10)
     return _save(fig, path)
+
+
+def climb_limits(cells: Sequence[dict[str, Any]], seeds: int, path: Path) -> Path:
+    """The tallest brick step each policy crosses (``baselines/climb_limit.py`` cells): a panel
+    per rover, a group of bars per ground, a bar per policy (none crossed: an empty bar)."""
+    rovers = list(dict.fromkeys(c["rover"] for c in cells))
+    grounds = list(dict.fromkeys(c["ground"] for c in cells))
+    policies = list(dict.fromkeys(c["policy"] for c in cells))
+    found = {(c["policy"], c["rover"], c["ground"]): c["tallest_cm"] for c in cells}
+    fig, axes = plt.subplots(1, len(rovers), figsize=(5 * len(rovers), 3.6), squeeze=False,
+                             sharey=True)
+    width = 0.8 / len(policies)
+    for ax, rover in zip(axes[0], rovers, strict=True):
+        for k, policy in enumerate(policies):
+            values = [found.get((policy, rover, ground)) or 0.0 for ground in grounds]
+            ax.bar(np.arange(len(grounds)) + (k - (len(policies) - 1) / 2) * width, values,
+                   width, label=policy, color=f"C{k}")
+        ax.set_xticks(np.arange(len(grounds)), grounds)
+        ax.set_title(rover, fontsize=10)
+        ax.grid(axis="y", alpha=0.3)
+    axes[0][0].set_ylabel(f"tallest brick step crossed (cm, ≥ half of {seeds} seeds)")
+    axes[0][-1].legend(fontsize=7)
+    return _save(fig, path)

@@ -48,6 +48,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from smac_gym.rover.checks import real
 from smac_gym.rover.geometry import SIDES
 
 #: Grid spacing of every course, m.  1 cm keeps an 8 cm step within one cell.
@@ -362,9 +363,21 @@ def _rocks(x: NDArray) -> tuple[NDArray, NDArray, NDArray]:
 BRICK_HEIGHT, BRICK_ROW = 0.065, 3 * 0.215 + 2 * 0.01
 
 
-def _brick_step(x: NDArray) -> tuple[NDArray, NDArray, None]:
+def _brick_step(x: NDArray, height: float = BRICK_HEIGHT) -> tuple[NDArray, NDArray, None]:
     on = (x >= OBSTACLE_X) & (x < OBSTACLE_X + BRICK_ROW)
-    return x, np.where(on, BRICK_HEIGHT, 0.0), None
+    return x, np.where(on, height, 0.0), None
+
+
+def brick_step(height: float) -> Terrain:
+    """The ``brick_step`` preset with its bricks ``height`` m high (the climb-limit search's
+    course, ``baselines/climb_limit.py``): rigid on a soil ground, named ``brick_step <cm>``.
+
+    Raises:
+        ValueError: a height that is not positive or beyond `HEIGHT_RANGE`.
+    """
+    height = real("brick step height (m)", height, 0.0, HEIGHT_RANGE[1])
+    x, z, _ = _brick_step(course_grid(), height)
+    return Terrain.from_profile(x, z, name=f"brick_step {100 * height:g} cm", rigid=z > 0.0)
 
 
 def _stone(x: NDArray, start: float, length: float, proud: float, buried: float) -> NDArray:

@@ -74,6 +74,7 @@ from tqdm import tqdm
 import smac_gym  # noqa: F401  (registers the environments)
 from smac_gym.evaluation import plots
 from smac_gym.evaluation.episode import Trace
+from smac_gym.evaluation.metrics import DIG_IN_DEPTH
 from smac_gym.evaluation.summary import (
     METRICS,
     PAPER_SUITE,
@@ -87,7 +88,7 @@ from smac_gym.evaluation.summary import (
 )
 from smac_gym.policies.learned import rl_models
 from smac_gym.policies.registry import LEARNED, POLICIES
-from smac_gym.rover.ground import GROUND_PRESETS
+from smac_gym.rover.ground import GROUND_PRESETS, Ground
 from smac_gym.rover.state import GRAVITIES, gravity_of
 from smac_gym.rover.terrain import PRESETS
 
@@ -96,7 +97,7 @@ TRAINED = Path(__file__).resolve().parents[1] / "agents" / "trained"
 #: Every file a run writes in --out (a new run replaces them all).
 OUTPUTS = ("summary.json", "summary.csv", "summary.md", "episodes.csv", "run.json",
            "slip_energy.png", "fig5_wheel_paths.png", "fig6_wheel_xz_time.png", "fig3_belief.png",
-           "fig7_wheel_speeds.png")
+           "fig7_wheel_speeds.png", "fig9_sand_profile.png", "fig10_brick_step_speeds.png")
 #: The files of a model folder (agents/train.py writes them).
 MODEL_FILES = ("config.yml", "model.zip", "vecnormalize.pkl")
 
@@ -122,7 +123,7 @@ class HelpWithDefaults(argparse.ArgumentDefaultsHelpFormatter):
 
 
 #: The names ``--courses`` takes for a suite of courses.
-SUITES = {"paper": PAPER_SUITE, "pool": POOL_SUITE}
+SUITES = {"paper": PAPER_SUITE, "indoor": PAPER_SUITE[:3], "pool": POOL_SUITE}
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
@@ -142,8 +143,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                              "coefficient μ (0.5)")
     parser.add_argument("--courses", nargs="+", metavar="TERRAIN:FRICTION",
                         help="courses as pairs, e.g. random:high, 'paper' for the paper's "
-                             "suite or 'pool' for its sand pool on both sand states (instead "
-                             "of --terrains and --frictions)")
+                             "suite, 'indoor' for its rigid half or 'pool' for its sand pool "
+                             "on both sand states (instead of --terrains and --frictions)")
     parser.add_argument("--episodes", type=int, default=4,
                         help="seeds per policy and course (the committed tables: 12)")
     parser.add_argument("--seed", type=int, default=0, help="first seed")
@@ -330,6 +331,14 @@ def _write(out: Path, rows: list[dict[str, Any]], traces: dict[tuple, Trace],
     same_course = [t for t in traces.values()
                    if (t.terrain, t.friction) == (first.terrain, first.friction)]
     figures.append(plots.wheel_speeds(same_course, out / "fig7_wheel_speeds.png"))
+    # the paper's sand figures, from SMAC's traces of the first rover on the brick step
+    rover = next(iter(traces))[3]
+    bricks = [trace for (policy, terrain, _, on), trace in traces.items()
+              if policy == "smac" and terrain == "brick_step" and on == rover]
+    if any(Ground.make(ground_spec(trace.friction)).soil is not None for trace in bricks):
+        figures.append(plots.sand_profile(bricks, out / "fig9_sand_profile.png"))
+        figures.append(plots.brick_step_speeds(bricks, DIG_IN_DEPTH,
+                                               out / "fig10_brick_step_speeds.png"))
     return figures
 
 

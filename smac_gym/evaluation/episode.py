@@ -33,9 +33,10 @@ class Trace:
     ``true_centres`` (n, 3, 2): x, z of the left front, middle and rear wheel
     centres; ``estimated_centres`` the same from SMAC's estimate (NaN for other
     policies); ``commands`` and ``ideal`` (n, 3): the wheel speeds commanded and
-    the oracle's at the same state, rad/s; ``beliefs``: (time, grid, belief,
-    true middle x) snapshots; ``profile`` and ``true_path``: SMAC's final
-    profile and the true wheel-centre path, (x, z).
+    the oracle's at the same state, rad/s; ``sinkage`` (n, 3): the three wheels'
+    sinkage, m (zeros on rigid ground); ``beliefs``: (time, grid, belief, true
+    middle x) snapshots; ``profile`` and ``true_path``: SMAC's final profile and
+    the true wheel-centre path over the undisturbed ground, (x, z).
     """
 
     policy: str
@@ -46,20 +47,25 @@ class Trace:
     estimated_centres: list[NDArray] = field(default_factory=list)
     commands: list[NDArray] = field(default_factory=list)
     ideal: list[NDArray] = field(default_factory=list)
+    sinkage: list[NDArray] = field(default_factory=list)
     beliefs: list[tuple[float, NDArray, NDArray, float]] = field(default_factory=list)
     profile: tuple[NDArray, NDArray] | None = None
     true_path: tuple[NDArray, NDArray] | None = None
 
 
 _LEFT = side_wheels("left")
+#: The middle and rear wheels of both sides (`WHEEL_ORDER` indices): the wheels that must slow
+#: down while a front wheel climbs.
+_TRAILING = [WHEEL_ORDER.index(f"{position}_{side}") for position in ("middle", "rear")
+             for side in SIDES]
 
 
-def _record(trace: Trace, estimates: Estimates | None, oracle: OracleSpeedPolicy,
-            observation: NDArray, info: dict[str, Any], step: int, action: NDArray) -> None:
-    rover = oracle.rover
+def _record(trace: Trace, estimates: Estimates | None, rover: Any, ideal: NDArray,
+            info: dict[str, Any], step: int, action: NDArray) -> None:
     trace.true_centres.append(info["wheel_centres"][_LEFT][:, [0, 2]].copy())
     trace.commands.append(action[:3] * rover.max_wheel_speed)
-    trace.ideal.append(oracle.predict(observation)[0][:3] * rover.max_wheel_speed)
+    trace.ideal.append(ideal[:3] * rover.max_wheel_speed)
+    trace.sinkage.append(np.asarray(info["sinkage"], dtype=np.float64)[_LEFT].copy())
     estimate = np.full((3, 2), np.nan)
     if estimates is not None and estimates.wheel_centres is not None:
         estimate = estimates.wheel_centres[_LEFT]
@@ -80,8 +86,10 @@ def run_episode(
     observation, info = env.reset(seed=seed)
     fronts = [info["wheel_centres"][WHEEL_ORDER.index(f"front_{s}"), 0] for s in SIDES]
     middles = [WHEEL_ORDER.index(f"middle_{s}") for s in SIDES]
-    oracle = OracleSpeedPolicy(env) if trace is not None else None
+    oracle = OracleSpeedPolicy(env)  # the speeds the terrain asks for, at every state
     infos: list[dict[str, Any]] = []
+    commands: list[NDArray[np.float64]] = []
+    ideals: list[NDArray[np.float64]] = []
     location_errors: list[float] = []
     angle_errors: list[NDArray[np.float64]] = []
     total = 0.0
@@ -96,8 +104,11 @@ def run_episode(
                                 for k in middles]
         if estimates is not None and estimates.contact_angles is not None:
             angle_errors.append(estimates.contact_angles - info["contact_angle"])
-        if trace is not None and oracle is not None:
-            _record(trace, estimates, oracle, observation, info, len(infos), np.asarray(action))
+        ideal = oracle.predict(observation, episode_start=not infos)[0]
+        commands.append(np.asarray(action, dtype=np.float64))
+        ideals.append(np.asarray(ideal, dtype=np.float64))
+        if trace is not None:
+            _record(trace, estimates, rover, ideal, info, len(infos), np.asarray(action))
         observation, reward, terminated, truncated, info = env.step(action)
         infos.append(info)
         total += float(reward)
@@ -114,10 +125,14 @@ def run_episode(
         "peak_normal_force": metrics.peak_normal_force(infos),
         "cost_of_transport": metrics.cost_of_transport(infos, rover.geometry.mass,
                                                        rover.gravity),
+        "deceleration_share": metrics.deceleration_share(
+            np.array(commands), np.array(ideals), rover.target_speed
+            / rover.geometry.wheel_radius / rover.max_wheel_speed, _TRAILING),
         "peak_sinkage_mm": nan,
         "mean_sinkage_mm": nan,
         "dug_in_share": nan,
         "terrain_rmse_cm": nan,
+        "rut_rmse_cm": nan,
         "localization_rmse_cm": nan,
         "contact_angle_rmse_deg": nan,
     }
@@ -135,6 +150,11 @@ def run_episode(
         paths = [rover.terrain.wheel_centre_path(radius, s) for s in SIDES]
         result["terrain_rmse_cm"] = 100 * metrics.profile_rmse(
             [estimates.profiles[s] for s in SIDES], paths, fronts)
+        if rover.ground.soil is not None:  # the path the front wheels made: their rut
+            ruts = [metrics.travelled_path(np.array([i["wheel_centres"][k] for i in infos]))
+                    for k in (WHEEL_ORDER.index(f"front_{s}") for s in SIDES)]
+            result["rut_rmse_cm"] = 100 * metrics.profile_rmse(
+                [estimates.profiles[s] for s in SIDES], ruts, fronts)
         if trace is not None:
             trace.profile = estimates.profiles["left"]
             trace.true_path = paths[0]

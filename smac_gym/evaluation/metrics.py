@@ -9,6 +9,8 @@ Definitions (per episode):
 * terrain-profile RMSE: the estimated wheel-centre path against the true one
   (`Terrain.wheel_centre_path`), over the stretch the front wheel profiled
   (from its start position to the end of the profile), both sides pooled, m;
+* rut RMSE (soil only): the same estimate against the path the front wheels'
+  centres actually took, sunk into the soil: the rut the wheels behind run in;
 * localization RMSE: the middle wheels' estimated x against the true one, over
   every step, both sides pooled, m;
 * contact-angle RMSE: the contact angles the contact-angle controller used
@@ -19,6 +21,12 @@ Definitions (per episode):
   control step) and contact normal force (N) of any wheel: damage proxies;
 * cost of transport: the motor energy over m·g·distance (-), the rover's mass m
   and gravity g: energy per metre made comparable across rovers and planets;
+* deceleration share: where the terrain asks the middle and rear wheels to slow
+  down (the oracle's speed at the policy's own state, `DECELERATION_ASKED` below
+  nominal or more), the slowing the policy commanded there as a share of the
+  slowing asked: Σ (ω_nominal − ω_commanded)⁺ / Σ (ω_nominal − ω_oracle)⁺ (the
+  paper's Fig. 10 reading: SMAC's decelerations reached about 30 % of those
+  needed on sand; 1 for the oracle, 0 for uniform speed; NaN where none was asked);
 * on soil (``info["sinkage"]``, the depth below the soil surface at the end of
   each step): peak sinkage, the deepest any wheel went, m; mean sinkage, over
   the steps and wheels on the soil (a wheel on a rigid obstacle or in the air
@@ -38,6 +46,8 @@ from numpy.typing import ArrayLike, NDArray
 #: A wheel deeper than this has dug itself in, m: about twice the rover's static sinkage on
 #: the slack sand (17 mm), which only a slipping wheel's slip-sinkage reaches.
 DIG_IN_DEPTH = 0.03
+#: The oracle asks a wheel to decelerate where its speed is this share below nominal or more.
+DECELERATION_ASKED = 0.05
 
 
 def slip_per_meter(infos: Sequence[dict[str, Any]], dt: float) -> float:
@@ -70,6 +80,25 @@ def cost_of_transport(infos: Sequence[dict[str, Any]], mass: float, gravity: flo
     """Motor energy over m·g·distance travelled (-): ``mass`` kg, ``gravity`` m/s²."""
     distance = max(infos[-1]["distance_travelled"], 1e-9)
     return sum(info["energy"] for info in infos) / (mass * gravity * distance)
+
+
+def deceleration_share(commanded: ArrayLike, ideal: ArrayLike, nominal: float,
+                       wheels: Sequence[int]) -> float:
+    """The slowing commanded as a share of the slowing asked, where it was asked.
+
+    Args:
+        commanded, ideal: (steps, wheels) wheel speeds, the policy's and the oracle's at the
+            same states (any unit, e.g. the normalized action).
+        nominal: the nominal speed in that unit.
+        wheels: the columns that count (the middle and rear wheels).
+    """
+    commanded = np.asarray(commanded, dtype=np.float64)[:, list(wheels)]
+    ideal = np.asarray(ideal, dtype=np.float64)[:, list(wheels)]
+    asked = ideal < (1.0 - DECELERATION_ASKED) * nominal
+    wanted = float(np.sum((nominal - ideal)[asked]))
+    if not wanted > 0.0:
+        return float("nan")
+    return float(np.sum(np.maximum(nominal - commanded, 0.0)[asked])) / wanted
 
 
 def _sinkages(infos: Sequence[dict[str, Any]]) -> NDArray[np.float64]:
@@ -111,6 +140,14 @@ def profile_rmse(
         errors.append(z[keep] - np.interp(x[keep], tx, tz))
     pooled = np.concatenate(errors)
     return float(np.sqrt(np.mean(pooled**2))) if len(pooled) else float("nan")
+
+
+def travelled_path(centres: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """A wheel centre's path ``(x, z)`` from its positions (steps, 3), m, ordered by x (for
+    `profile_rmse`; a wheel that rocked back in place adds samples, not a loop)."""
+    centres = np.asarray(centres, dtype=np.float64)
+    order = np.argsort(centres[:, 0], kind="stable")
+    return centres[order, 0], centres[order, 2]
 
 
 def rmse(errors: ArrayLike) -> float:

@@ -300,3 +300,63 @@ def climb_limits(cells: Sequence[dict[str, Any]], seeds: int, path: Path) -> Pat
     axes[0][0].set_ylabel(f"tallest brick step crossed (cm, ≥ half of {seeds} seeds)")
     axes[0][-1].legend(fontsize=7)
     return _save(fig, path)
+
+
+def sand_profile(traces: Sequence[Trace], path: Path) -> Path:
+    """Fig. 9 on the soil: SMAC's profile against the true path over the undisturbed ground and
+    the path its front wheel took (sunk into the soil: the rut the wheels behind run in); and
+    the wheel centres' heights against time, true and estimated (the estimate's lag).  A column
+    per trace (SMAC's, one course each)."""
+    fig, axes = plt.subplots(2, len(traces), figsize=(4.6 * len(traces), 6.2), squeeze=False)
+    for column, trace in enumerate(traces):
+        top, bottom = axes[0, column], axes[1, column]
+        true = np.array(trace.true_centres)
+        estimate = np.array(trace.estimated_centres)
+        if trace.true_path is not None:
+            x, z = trace.true_path
+            keep = (x > true[0, 0, 0] - 0.2) & (x < true[-1, 0, 0] + 0.1)
+            top.plot(x[keep], z[keep], color="k", lw=1.5, label="path over the ground")
+        top.plot(true[:, 0, 0], true[:, 0, 1], color="tab:brown", lw=1.2,
+                 label="front wheel's path (its rut)")
+        if trace.profile is not None:
+            top.plot(*trace.profile, ".", ms=2.5, color="tab:orange", label="SMAC's profile")
+        top.set_title(f"{trace.terrain}, {trace.friction}", fontsize=9)
+        top.set_xlabel("x (m)")
+        t = trace.dt * np.arange(len(true))
+        for k, wheel in enumerate(WHEEL_POSITIONS):
+            bottom.plot(t, true[:, k, 1], color=COLOURS[wheel], lw=1.4, label=f"{wheel} true")
+            bottom.plot(t, estimate[:, k, 1], color=COLOURS[wheel], lw=1, ls="--",
+                        label=f"{wheel} SMAC")
+        bottom.set_xlabel("time (s)")
+    axes[0, 0].set_ylabel("wheel-centre z (m)")
+    axes[1, 0].set_ylabel("wheel-centre z (m)")
+    axes[0, 0].legend(fontsize=7, loc="upper left")
+    axes[1, 0].legend(fontsize=7, ncol=2, loc="upper left")
+    fig.suptitle("SMAC's terrain profile on the soil, and the wheel heights it estimates "
+                 "(left side)", fontsize=10)
+    return _save(fig, path)
+
+
+def brick_step_speeds(traces: Sequence[Trace], dig_in: float, path: Path) -> Path:
+    """Fig. 10: commanded against ideal (the oracle's at the same state) wheel speeds over the
+    brick step, one row per trace, the times some wheel is deeper than ``dig_in`` m shaded."""
+    fig, axes = plt.subplots(len(traces), 1, figsize=(8, 2.5 * len(traces)), sharex=True,
+                             squeeze=False)
+    for ax, trace in zip(axes[:, 0], traces, strict=True):
+        commands, ideal = np.array(trace.commands), np.array(trace.ideal)
+        t = trace.dt * np.arange(len(commands))
+        for k, wheel in enumerate(WHEEL_POSITIONS):
+            ax.plot(t, commands[:, k], color=COLOURS[wheel], lw=1.2, label=f"{wheel} commanded")
+            ax.plot(t, ideal[:, k], color=COLOURS[wheel], lw=0.8, ls=":", label=f"{wheel} ideal")
+        sinkage = np.array(trace.sinkage) if trace.sinkage else np.zeros((len(t), 3))
+        dug = sinkage.max(axis=1) > dig_in
+        if dug.any():
+            ax.fill_between(t, 0, 1, where=dug, transform=ax.get_xaxis_transform(),
+                            color="tab:red", alpha=0.12, lw=0, label=f"a wheel > {100 * dig_in:g} "
+                            "cm deep")
+        ax.set_ylabel(f"{trace.policy}, {trace.friction}\nω (rad/s)", fontsize=8)
+    axes[0, 0].legend(fontsize=7, ncol=4)
+    axes[-1, 0].set_xlabel("time (s)")
+    fig.suptitle(f"Commanded vs ideal wheel speeds over the {traces[0].terrain} (left side)",
+                 fontsize=10)
+    return _save(fig, path)

@@ -37,16 +37,16 @@ POOL_SUITE: tuple[tuple[str, str], ...] = tuple(
     for terrain in ("brick_step", "wooden_hill", "stones"))
 #: Per-episode metrics, in table order.
 METRICS = ("success_rate", "slip_per_meter", "energy_per_meter", "time_to_goal", "mean_reward",
-           "peak_wheel_torque", "peak_normal_force", "cost_of_transport", "peak_sinkage_mm",
-           "mean_sinkage_mm", "dug_in_share", "terrain_rmse_cm", "localization_rmse_cm",
-           "contact_angle_rmse_deg")
+           "peak_wheel_torque", "peak_normal_force", "cost_of_transport",
+           "deceleration_share", "peak_sinkage_mm", "mean_sinkage_mm", "dug_in_share",
+           "terrain_rmse_cm", "rut_rmse_cm", "localization_rmse_cm", "contact_angle_rmse_deg")
 #: An episode's expected cost on soil, in rigid-ground episodes (the soil model runs at
 #: every physics step, and soil episodes are longer): for ordering work and for ETAs.
 SOIL_COST = 3.0
 #: Metrics a table shows a column for only if some row has them: one estimator's, the soil's,
 #: and those that runs before them (an ``episodes.csv`` without their column) do not have.
-OPTIONAL_METRICS = ("contact_angle_rmse_deg", "cost_of_transport", "peak_sinkage_mm",
-                    "mean_sinkage_mm", "dug_in_share")
+OPTIONAL_METRICS = ("contact_angle_rmse_deg", "cost_of_transport", "deceleration_share",
+                    "peak_sinkage_mm", "mean_sinkage_mm", "dug_in_share", "rut_rmse_cm")
 
 
 def ground_spec(friction: str) -> str | float:
@@ -141,10 +141,12 @@ def format_table(rows: list[dict[str, Any]]) -> str:
     columns = [("slip_per_meter", "slip per m", 3), ("energy_per_meter", "energy per m (J)", 1),
                ("time_to_goal", "time to goal (s)", 1), ("mean_reward", "return", 1),
                ("cost_of_transport", "cost of transport", 3),
+               ("deceleration_share", "deceleration share", 2),
                ("peak_sinkage_mm", "peak sinkage (mm)", 1),
                ("mean_sinkage_mm", "mean sinkage (mm)", 1),
                ("dug_in_share", "dug in (share of time)", 2),
                ("terrain_rmse_cm", "terrain RMSE (cm)", 2),
+               ("rut_rmse_cm", "RMSE to the rut (cm)", 2),
                ("localization_rmse_cm", "localization RMSE (cm)", 2),
                ("contact_angle_rmse_deg", "contact-angle RMSE (°)", 2)]
     columns = [c for c in columns if c[0] not in OPTIONAL_METRICS

@@ -100,7 +100,9 @@ def test_a_soil_episode_reports_its_sinkage_and_a_rigid_one_none():
 
     (rigid,), _ = run_seeds("uniform", "flat", "high", [0])
     assert np.isnan(rigid["peak_sinkage_mm"]) and 0.0 < rigid["cost_of_transport"] < 1.0
+    assert np.isnan(rigid["deceleration_share"])  # the flat asks no wheel to slow down
     (sand,), _ = run_seeds("uniform", "wooden_hill", "sand_slack", [0])
+    assert sand["deceleration_share"] == 0.0  # uniform speed slows for nothing
     # about the 17 mm static sinkage on the flat, deeper on the hill's far side and at rest
     assert 12.0 < sand["mean_sinkage_mm"] < sand["peak_sinkage_mm"] < 80.0
     assert 0.0 <= sand["dug_in_share"] < 0.5
@@ -121,4 +123,24 @@ def test_a_table_shows_the_soil_columns_only_where_some_row_has_them():
 
 
 def metrics_added():
-    return ("cost_of_transport", "peak_sinkage_mm", "mean_sinkage_mm", "dug_in_share")
+    return ("cost_of_transport", "deceleration_share", "peak_sinkage_mm", "mean_sinkage_mm",
+            "dug_in_share", "rut_rmse_cm")
+
+
+def test_the_deceleration_share_counts_only_where_slowing_was_asked():
+    nominal = 0.5
+    ideal = np.array([[0.5, 0.5], [0.3, 0.5], [0.2, 0.49], [0.5, 0.5]])
+    # asked: 0.2 then 0.3 on wheel 0 (wheel 1's 0.49 is within DECELERATION_ASKED); the
+    # policy slowed by 0.1 and 0.2 there, and by 0.4 where nobody asked (not counted)
+    commanded = np.array([[0.1, 0.5], [0.4, 0.5], [0.3, 0.2], [0.5, 0.5]])
+    share = metrics.deceleration_share(commanded, ideal, nominal, [0, 1])
+    assert share == pytest.approx((0.1 + 0.2) / (0.2 + 0.3))
+    assert metrics.deceleration_share(ideal, ideal, nominal, [0, 1]) == pytest.approx(1.0)
+    assert metrics.deceleration_share(np.full((4, 2), nominal), ideal, nominal, [0]) == 0.0
+    assert np.isnan(metrics.deceleration_share(ideal[:1], ideal[:1], nominal, [0, 1]))
+
+
+def test_a_path_travelled_is_ordered_along_x():
+    centres = np.array([[0.0, 0, 0.08], [0.2, 0, 0.09], [0.1, 0, 0.085], [0.3, 0, 0.1]])
+    x, z = metrics.travelled_path(centres)
+    assert list(x) == [0.0, 0.1, 0.2, 0.3] and list(z) == [0.08, 0.085, 0.09, 0.1]

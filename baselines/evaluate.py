@@ -1,13 +1,14 @@
 """Baseline evaluation: policies × courses × seeds; the metrics table and the paper's figures.
 
-    python baselines/evaluate.py                      # the paper's suite, all policies
+    python baselines/evaluate.py                      # the paper's courses, all policies
     python baselines/evaluate.py --terrains step hill --frictions high --episodes 10
     python baselines/evaluate.py --policies uniform smac oracle ppo --frictions high --episodes 10
     python baselines/evaluate.py --courses paper random:high     # the suite and random courses
     python baselines/evaluate.py --courses pool       # the sand pool, smoothed and slack sand
 
-By default it runs the paper's suite (step, hill and smooth_step at high
-friction; step, hill and rocks on sand) for uniform speed, SMAC and its
+By default it runs the paper's courses (`DEFAULT_SUITE`: step, hill and
+smooth_step at high friction; the sand pool's brick step, wooden hill and
+stones on the smoothed and the slack sand) for uniform speed, SMAC and its
 oracle, contact-angle traction control and its oracle (``--policies ppo``,
 ``sac``, ``smac+ppo`` or ``smac+sac`` adds a learned policy: the model in
 ``agents/trained/<name>_<rover>``, ``+`` written ``_``, or ``--model PATH``, a
@@ -76,6 +77,8 @@ from smac_gym.evaluation import plots
 from smac_gym.evaluation.episode import Trace
 from smac_gym.evaluation.metrics import DIG_IN_DEPTH
 from smac_gym.evaluation.summary import (
+    DEFAULT_SUITE,
+    INDOOR_SUITE,
     METRICS,
     PAPER_SUITE,
     POOL_SUITE,
@@ -123,7 +126,8 @@ class HelpWithDefaults(argparse.ArgumentDefaultsHelpFormatter):
 
 
 #: The names ``--courses`` takes for a suite of courses.
-SUITES = {"paper": PAPER_SUITE, "indoor": PAPER_SUITE[:3], "pool": POOL_SUITE}
+SUITES = {"default": DEFAULT_SUITE, "indoor": INDOOR_SUITE, "pool": POOL_SUITE,
+          "paper": PAPER_SUITE}
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
@@ -137,14 +141,15 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                         "it: agents/trained/<algo>_<rover>)")
     parser.add_argument("--terrains", nargs="+",
                         help=f"courses, from: {', '.join(PRESETS)} (with --frictions: every "
-                             "pair; neither: the paper's suite)")
+                             "pair; neither: the default suite)")
     parser.add_argument("--frictions", nargs="+",
                         help=f"grounds, from: {', '.join(GROUND_PRESETS)}, or a friction "
                              "coefficient μ (0.5)")
     parser.add_argument("--courses", nargs="+", metavar="TERRAIN:FRICTION",
-                        help="courses as pairs, e.g. random:high, 'paper' for the paper's "
-                             "suite, 'indoor' for its rigid half or 'pool' for its sand pool "
-                             "on both sand states (instead of --terrains and --frictions)")
+                        help="courses as pairs, e.g. random:high, or suites: 'indoor' (the "
+                             "paper's indoor obstacles), 'pool' (its sand pool on both sand "
+                             "states), 'default' (both) or 'paper' (indoor and the sand rows "
+                             "from before the pool) (instead of --terrains and --frictions)")
     parser.add_argument("--episodes", type=int, default=4,
                         help="seeds per policy and course (the committed tables: 12)")
     parser.add_argument("--seed", type=int, default=0, help="first seed")
@@ -251,7 +256,7 @@ def courses(args: argparse.Namespace) -> list[tuple[str, str]]:
                     pairs.append(pair)
         return pairs
     if args.terrains is None and args.frictions is None:
-        return list(PAPER_SUITE)
+        return list(DEFAULT_SUITE)
     terrains = args.terrains or ["step", "hill", "smooth_step"]
     return list(itertools.product(terrains, args.frictions or ["high"]))
 

@@ -14,6 +14,8 @@ The command line is ``baselines/evaluate.py``.
 
 from smac_gym.evaluation.episode import Trace, run_episode
 from smac_gym.evaluation.summary import (
+    DEFAULT_SUITE,
+    INDOOR_SUITE,
     METRICS,
     PAPER_SUITE,
     POOL_SUITE,
@@ -22,5 +24,5 @@ from smac_gym.evaluation.summary import (
     format_table,
 )
 
-__all__ = ["METRICS", "PAPER_SUITE", "POOL_SUITE", "ROVERS", "Trace", "evaluate",
-           "format_table", "run_episode"]
+__all__ = ["DEFAULT_SUITE", "INDOOR_SUITE", "METRICS", "PAPER_SUITE", "POOL_SUITE", "ROVERS",
+           "Trace", "evaluate", "format_table", "run_episode"]

@@ -25,16 +25,21 @@ from smac_gym.rover.ground import GROUND_PRESETS, Ground
 
 #: Rover names of the evaluation and their environment ids.
 ROVERS = {"rocker_bogie": "smac_gym/RockerBogie-v0", "crab": "smac_gym/Crab-v0"}
-#: The paper's suite: its indoor obstacles at high friction, and the sand pool.
+#: The paper's indoor obstacles, at high friction.
+INDOOR_SUITE: tuple[tuple[str, str], ...] = (
+    ("step", "high"), ("hill", "high"), ("smooth_step", "high"))
+#: The indoor obstacles, and on dry sand the stand-ins for the sand pool used before it was
+#: built (an 8 cm rigid ledge, a hill of sand, rigid rocks): ``--courses paper``.
 PAPER_SUITE: tuple[tuple[str, str], ...] = (
-    ("step", "high"), ("hill", "high"), ("smooth_step", "high"),
-    ("step", "sand"), ("hill", "sand"), ("rocks", "sand"),
+    *INDOOR_SUITE, ("step", "sand"), ("hill", "sand"), ("rocks", "sand"),
 )
 #: The paper's sand pool on the soil model: its brick step, wooden hill and stones (rigid,
 #: lying on the sand) on the sand smoothed and on the slack sand.
 POOL_SUITE: tuple[tuple[str, str], ...] = tuple(
     (terrain, sand) for sand in ("sand_smoothed", "sand_slack")
     for terrain in ("brick_step", "wooden_hill", "stones"))
+#: The paper's experiments, the evaluation's default: its indoor obstacles and its sand pool.
+DEFAULT_SUITE: tuple[tuple[str, str], ...] = (*INDOOR_SUITE, *POOL_SUITE)
 #: Per-episode metrics, in table order.
 METRICS = ("success_rate", "slip_per_meter", "energy_per_meter", "time_to_goal", "mean_reward",
            "peak_wheel_torque", "peak_normal_force", "cost_of_transport",

@@ -256,3 +256,11 @@ def test_courses_name_pairs_and_the_paper_suite_once_each(tmp_path):
     pool = evaluate.courses(args)
     assert pool == list(evaluate.POOL_SUITE) and len(pool) == 6
     assert {friction for _, friction in pool} == {"sand_smoothed", "sand_slack"}
+
+
+def test_the_default_courses_are_the_indoor_suite_and_the_pool(tmp_path):
+    evaluate = _evaluate_module()
+    default = evaluate.courses(evaluate.parse_args(["--out", str(tmp_path)]))
+    assert default == [*evaluate.INDOOR_SUITE, *evaluate.POOL_SUITE]
+    named = evaluate.courses(evaluate.parse_args(["--courses", "default", "--out", str(tmp_path)]))
+    assert named == default

@@ -264,3 +264,16 @@ def test_the_default_courses_are_the_indoor_suite_and_the_pool(tmp_path):
     assert default == [*evaluate.INDOOR_SUITE, *evaluate.POOL_SUITE]
     named = evaluate.courses(evaluate.parse_args(["--courses", "default", "--out", str(tmp_path)]))
     assert named == default
+
+
+def test_a_run_on_the_sand_pool_draws_the_sand_figures_and_reports_the_soil(tmp_path):
+    result = run("--policies", "smac", "--courses", "brick_step:sand_smoothed", "--episodes",
+                 "1", "--workers", "1", "--out", str(tmp_path))
+    assert result.returncode == 0, result.stderr
+    for name in ("fig9_sand_profile.png", "fig10_brick_step_speeds.png"):
+        assert (tmp_path / name).stat().st_size > 10_000, name
+    (row,) = json.loads((tmp_path / "summary.json").read_text())
+    assert row["peak_sinkage_mm"] > row["mean_sinkage_mm"] > 5.0
+    assert 0.0 < row["deceleration_share"] < 1.5 and row["rut_rmse_cm"] > 0.0
+    header = (tmp_path / "summary.md").read_text().splitlines()[0]
+    assert "peak sinkage (mm)" in header and "RMSE to the rut (cm)" in header

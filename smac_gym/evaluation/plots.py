@@ -293,11 +293,11 @@ def climb_limits(cells: Sequence[dict[str, Any]], seeds: int, path: Path) -> Pat
         for k, policy in enumerate(policies):
             values = [found.get((policy, rover, ground)) or 0.0 for ground in grounds]
             ax.bar(np.arange(len(grounds)) + (k - (len(policies) - 1) / 2) * width, values,
-                   width, label=policy, color=f"C{k}")
+                   width, label=policy, color=COLOURS.get(policy, f"C{k}"))
         ax.set_xticks(np.arange(len(grounds)), grounds)
         ax.set_title(rover, fontsize=10)
         ax.grid(axis="y", alpha=0.3)
-    axes[0][0].set_ylabel(f"tallest brick step crossed (cm, ≥ half of {seeds} seeds)")
+    axes[0][0].set_ylabel(f"tallest step crossed (cm)\n(≥ half of {seeds} seeds)")
     axes[0][-1].legend(fontsize=7)
     return _save(fig, path)
 

@@ -32,6 +32,8 @@ SOIL_RANGES = {"n": (0.3, 2.0), "k_c": (1e2, 1e6), "k_phi": (1e4, 1e8), "cohesio
                "shear_modulus": (1e-3, 0.1), "elastic_modulus": (1e6, 1e10),
                "damping": (1e2, 1e6)}
 SOIL_EDGE = 1e15
+#: A random compacted bed's pressure, Pa, and the largest `Soil` accepts.
+PRECONSOLIDATION_RANGE, PRECONSOLIDATION_EDGE = (10.0, 1e6), 1e9
 #: The name of a random soil.
 FUZZED = "fuzzed"
 #: Bad actions and the error each must raise.
@@ -110,6 +112,9 @@ def random_soil(rng: np.random.Generator) -> Soil:
             values[name] = float(np.exp(rng.uniform(np.log(low), np.log(high))))
     angle = float(rng.uniform(5.0, 60.0)) if rng.random() < 0.9 else float(
         rng.choice([1e-6, 89.999]))
+    u = rng.random()  # a loose soil half the time, else a compacted bed, now and then at 1 GPa
+    values["preconsolidation"] = 0.0 if u < 0.5 else (
+        PRECONSOLIDATION_EDGE if u < 0.55 else _log_uniform(rng, *PRECONSOLIDATION_RANGE))
     return Soil(FUZZED, friction_angle=angle, **values)
 
 

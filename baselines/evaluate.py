@@ -193,7 +193,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
             if course in SUITES:
                 continue
             if terrain not in PRESETS or not friction:
-                parser.error(f"--courses: {course!r} is not {' or '.join(map(repr, SUITES))} or "
+                parser.error(f"--courses: {course!r} is not a suite ({', '.join(SUITES)}) nor "
                              f"TERRAIN:FRICTION with a terrain from: {', '.join(PRESETS)}")
             try:
                 ground_spec(friction)

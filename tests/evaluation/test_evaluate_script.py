@@ -63,7 +63,7 @@ def test_tiny_run_writes_every_output(tmp_path):
                                            (["--frictions", "ice"], "unknown friction"),
                                            (["--frictions", "11"], "(0, 10)"),
                                            (["--frictions", "nan"], "finite"),
-                                           (["--courses", "moon:high"], "not 'paper'"),
+                                           (["--courses", "moon:high"], "not a suite ("),
                                            (["--courses", "hill"], "TERRAIN:FRICTION"),
                                            (["--courses", "hill:ice"], "unknown friction"),
                                            (["--courses", "paper", "--terrains", "hill"],

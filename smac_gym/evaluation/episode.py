@@ -5,7 +5,10 @@ returns its metrics (`smac_gym.evaluation.metrics`).  A policy that offers
 ``estimates()`` (`smac_gym.policies.base.Estimating`) is scored on them too: the
 terrain profile's and the localization's errors where it estimates the profile
 and its wheel centres (SMAC), the contact-angle error where it estimates contact
-angles.  Every episode depends only on its (policy, course, seed).
+angles.  An `OracleSpeedPolicy` rides along, reading the simulator's truth at each
+of the policy's states without acting (the speeds the terrain asks for there: the
+deceleration share, the traces' ideal speeds).  Every episode depends only on its
+(policy, course, seed).
 """
 
 from __future__ import annotations

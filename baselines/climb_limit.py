@@ -3,6 +3,7 @@
     python baselines/climb_limit.py [--policies uniform smac oracle contact_angle ppo]
                                     [--rovers rocker_bogie crab]
                                     [--grounds wood sand_smoothed sand_slack]
+                                    [--grousers 0.005 18]
                                     [--seeds 6] [--workers 2] [--out docs/pool/climb_limit]
 
 The course is the sand pool's brick step (`smac_gym.rover.terrain.brick_step`: a
@@ -14,6 +15,8 @@ crossed is found by bisection on the grid, which assumes a policy that crosses a
 step crosses every lower one; the heights tried and their seeds are reported,
 so a reader can see where that held.  Slip per metre rewards a policy for
 driving gently; this statistic asks whether it gets over the obstacle at all.
+``--grousers HEIGHT COUNT`` gives the wheels grousers (`smac_gym.Wheel`; they act
+on soil only), the rows named so.
 
 Writes into ``--out``: ``summary.md`` (the table, embedded in the docs),
 ``climb_limit.json`` (every height tried, every seed), ``climb_limit.png`` and
@@ -40,7 +43,11 @@ from smac_gym.evaluation.docs import run_record
 from smac_gym.evaluation.summary import ROVERS, ground_spec
 from smac_gym.policies.registry import LEARNED, make_policy
 from smac_gym.policies.registry import POLICIES as CLASSICAL
+from smac_gym.rover.assets import urdf_path
+from smac_gym.rover.geometry import RoverGeometry
+from smac_gym.rover.ground import Ground
 from smac_gym.rover.terrain import brick_step
+from smac_gym.rover.wheel import Wheel
 
 #: The step heights searched, m: from `LOWEST` to `HIGHEST` in increments of `STEP`.
 LOWEST, STEP, HIGHEST = 0.02, 0.005, 0.36
@@ -55,6 +62,13 @@ def heights() -> list[float]:
     return [round(float(h), 4) for h in np.arange(LOWEST, HIGHEST + 1e-9, STEP)]
 
 
+def label(policy_name: str, grousers: tuple[float, int] | None) -> str:
+    """A row's name: the policy, and the wheels' grousers if any."""
+    if grousers is None:
+        return policy_name
+    return f"{policy_name}, {1000 * grousers[0]:g} mm × {grousers[1]} grousers"
+
+
 def crosses(env: gym.Env, policy: Any, seed: int, height: float) -> bool:
     """Whether one episode of ``policy`` from ``seed`` crosses a brick step ``height`` m high."""
     observation, _ = env.reset(seed=seed, options={"terrain": brick_step(height)})
@@ -67,10 +81,16 @@ def crosses(env: gym.Env, policy: Any, seed: int, height: float) -> bool:
             return bool(info["is_success"])
 
 
-def climb_limit(policy_name: str, rover: str, ground: str, seeds: int) -> dict[str, Any]:
-    """The bisection for one (policy, rover, ground): every height tried, with the seeds that
-    crossed it, and the tallest crossed (cm; ``None`` if not even the lowest)."""
-    env = gym.make(ROVERS[rover], terrain="flat", friction=ground_spec(ground))
+def climb_limit(policy_name: str, rover: str, ground: str, seeds: int,
+                grousers: tuple[float, int] | None = None) -> dict[str, Any]:
+    """The bisection for one (policy, rover, ground; the wheels with ``grousers``, m and a
+    count): every height tried, with the seeds that crossed it, and the tallest crossed (cm;
+    ``None`` if not even the lowest)."""
+    wheels = None
+    if grousers is not None:
+        geometry = RoverGeometry.from_urdf(urdf_path(rover))
+        wheels = Wheel(geometry.wheel_radius, geometry.wheel_width, grousers[0], grousers[1])
+    env = gym.make(ROVERS[rover], terrain="flat", friction=ground_spec(ground), wheels=wheels)
     model = (TRAINED / f"{policy_name.replace('+', '_')}_{rover}" if policy_name in LEARNED
              else None)
     policy = make_policy(policy_name, env, model)
@@ -99,13 +119,13 @@ def climb_limit(policy_name: str, rover: str, ground: str, seeds: int) -> dict[s
             low, high = (mid, high) if held(mid) else (low, mid)
         tallest = grid[low]
     env.close()
-    return {"policy": policy_name, "rover": rover, "ground": ground,
+    return {"policy": label(policy_name, grousers), "rover": rover, "ground": ground,
             "tallest_cm": None if tallest is None else round(100 * tallest, 1),
             "tried": [{"height_cm": round(100 * grid[k], 1), "crossed": sum(tried[k]),
                        "seeds_run": len(tried[k])} for k in sorted(tried)]}
 
 
-def _cell(job: tuple[str, str, str, int]) -> dict[str, Any]:
+def _cell(job: tuple[str, str, str, int, tuple[float, int] | None]) -> dict[str, Any]:
     return climb_limit(*job)
 
 
@@ -130,15 +150,20 @@ def summary(cells: list[dict[str, Any]], seeds: int) -> str:
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
-                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    parser.add_argument("--policies", nargs="+", default=list(POLICIES))
-    parser.add_argument("--rovers", nargs="+", default=list(ROVERS))
-    parser.add_argument("--grounds", nargs="+", default=list(GROUNDS),
-                        help="rigid or soil grounds of smac_gym.GROUND_PRESETS, or a μ")
-    parser.add_argument("--seeds", type=int, default=6)
-    parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--out", type=Path, default=Path("runs/climb_limit"))
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--policies", nargs="+", default=list(POLICIES),
+                        help=f"(default: {' '.join(POLICIES)})")
+    parser.add_argument("--rovers", nargs="+", default=list(ROVERS),
+                        help=f"(default: {' '.join(ROVERS)})")
+    parser.add_argument("--grounds", nargs="+",
+                        help="rigid or soil grounds of smac_gym.GROUND_PRESETS, or a μ "
+                             f"(default: {' '.join(GROUNDS)}; with --grousers its soils)")
+    parser.add_argument("--grousers", nargs=2, type=float, metavar=("HEIGHT", "COUNT"),
+                        help="give the wheels grousers, m and a count (soil grounds only)")
+    parser.add_argument("--seeds", type=int, default=6, help="seeds per height (default: 6)")
+    parser.add_argument("--workers", type=int, default=2, help="processes (default: 2)")
+    parser.add_argument("--out", type=Path, default=Path("runs/climb_limit"),
+                        help="output folder (default: runs/climb_limit)")
     args = parser.parse_args(argv)
     for policy in args.policies:
         if policy not in (*CLASSICAL, *LEARNED):
@@ -146,6 +171,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     for rover in args.rovers:
         if rover not in ROVERS:
             parser.error(f"unknown rover {rover!r}; valid: {', '.join(ROVERS)}")
+    if args.grounds is None:
+        args.grounds = [g for g in GROUNDS
+                        if args.grousers is None or Ground.make(g).soil is not None]
     for ground in args.grounds:
         try:
             ground_spec(ground)
@@ -153,6 +181,18 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
             parser.error(f"--grounds: {error}")
     if args.seeds < 1 or args.workers < 1:
         parser.error("--seeds and --workers must be at least 1")
+    if args.grousers is not None:
+        height, count = args.grousers
+        if count != int(count):
+            parser.error("--grousers COUNT must be a whole number")
+        try:
+            Wheel(0.08, 0.06, height, int(count))
+        except (TypeError, ValueError) as error:
+            parser.error(f"--grousers: {error}")
+        args.grousers = (height, int(count))
+        rigid = [g for g in args.grounds if Ground.make(ground_spec(g)).soil is None]
+        if rigid:
+            parser.error(f"--grousers act on soil only; drop the rigid grounds {rigid}")
     for policy in (p for p in args.policies if p in LEARNED):
         for rover in args.rovers:
             if not (TRAINED / f"{policy.replace('+', '_')}_{rover}" / "model.zip").is_file():
@@ -164,7 +204,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
-    jobs = [(policy, rover, ground, args.seeds) for policy in args.policies
+    jobs = [(policy, rover, ground, args.seeds, args.grousers) for policy in args.policies
             for rover in args.rovers for ground in args.grounds]
     done: dict[tuple[str, str, str], dict[str, Any]] = {}
     with tqdm(total=len(jobs), desc="climb limit", unit="cell") as bar:
@@ -181,7 +221,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.workers != 1:
             pool.close()
             pool.join()
-    cells = [done[job[:3]] for job in jobs]  # in the order asked, whatever finished first
+    # in the order asked, whatever finished first
+    cells = [done[(label(job[0], job[4]), job[1], job[2])] for job in jobs]
     table = summary(cells, args.seeds)
     print(table, end="")
     result = {"seeds": args.seeds, "grid_cm": [100 * LOWEST, 100 * STEP, 100 * HIGHEST],

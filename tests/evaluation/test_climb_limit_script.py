@@ -26,6 +26,7 @@ def test_bad_arguments_are_refused(climb, args, message, tmp_path, capsys):
     assert exit_info.value.code == 2 and message in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_the_bisection_brackets_the_tallest_step_crossed(climb, monkeypatch, tmp_path):
     # a coarse grid, 5 to 45 cm: a 5 cm step is crossed; 45 cm (5.6 wheel radii) is not
     monkeypatch.setattr(climb, "LOWEST", 0.05)
@@ -40,3 +41,12 @@ def test_the_bisection_brackets_the_tallest_step_crossed(climb, monkeypatch, tmp
     assert crossed[tallest] == 1 and crossed[round(tallest + 10.0, 1)] == 0  # the bracket
     assert f"| uniform | {tallest:.1f} |" in (tmp_path / "summary.md").read_text()
     assert {p.name for p in tmp_path.iterdir()} >= {"climb_limit.png", "run.json"}
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--grousers", "0.005", "2.5"], "whole number"), (["--grousers", "0.2", "18"], "--grousers"),
+    (["--grousers", "0.005", "18", "--grounds", "wood"], "soil only")])
+def test_bad_grousers_are_refused(climb, args, message, tmp_path, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        climb.main([*args, "--out", str(tmp_path / "out")])
+    assert exit_info.value.code == 2 and message in capsys.readouterr().err

@@ -266,6 +266,7 @@ def test_the_default_courses_are_the_indoor_suite_and_the_pool(tmp_path):
     assert named == default
 
 
+@pytest.mark.slow
 def test_a_run_on_the_sand_pool_draws_the_sand_figures_and_reports_the_soil(tmp_path):
     result = run("--policies", "smac", "--courses", "brick_step:sand_smoothed", "--episodes",
                  "1", "--workers", "1", "--out", str(tmp_path))

@@ -69,16 +69,23 @@ def wheel_xz_time(trace: Trace, path: Path) -> Path:
     return _save(fig, path)
 
 
+def _commanded_and_ideal(ax: plt.Axes, trace: Trace) -> np.ndarray:
+    """The front, middle and rear wheels' commanded (solid) and ideal (dotted) speeds against
+    time on ``ax``; returns the times, s."""
+    commands, ideal = np.array(trace.commands), np.array(trace.ideal)
+    t = trace.dt * np.arange(len(commands))
+    for k, wheel in enumerate(WHEEL_POSITIONS):
+        ax.plot(t, commands[:, k], color=COLOURS[wheel], lw=1.2, label=f"{wheel} commanded")
+        ax.plot(t, ideal[:, k], color=COLOURS[wheel], lw=0.8, ls=":", label=f"{wheel} ideal")
+    return t
+
+
 def wheel_speeds(traces: Sequence[Trace], path: Path) -> Path:
     """Fig. 7: commanded vs ideal (oracle) wheel speeds against time, one row per policy."""
     fig, axes = plt.subplots(len(traces), 1, figsize=(8, 2.3 * len(traces)), sharex=True,
                              squeeze=False)
     for ax, trace in zip(axes[:, 0], traces, strict=True):
-        commands, ideal = np.array(trace.commands), np.array(trace.ideal)
-        t = trace.dt * np.arange(len(commands))
-        for k, wheel in enumerate(WHEEL_POSITIONS):
-            ax.plot(t, commands[:, k], color=COLOURS[wheel], lw=1.2, label=f"{wheel} commanded")
-            ax.plot(t, ideal[:, k], color=COLOURS[wheel], lw=0.8, ls=":", label=f"{wheel} ideal")
+        _commanded_and_ideal(ax, trace)
         ax.set_ylabel(f"{trace.policy}\nω (rad/s)")
     axes[0, 0].legend(fontsize=7, ncol=3)
     axes[-1, 0].set_xlabel("time (s)")
@@ -343,11 +350,7 @@ def brick_step_speeds(traces: Sequence[Trace], dig_in: float, path: Path) -> Pat
     fig, axes = plt.subplots(len(traces), 1, figsize=(8, 2.5 * len(traces)), sharex=True,
                              squeeze=False)
     for ax, trace in zip(axes[:, 0], traces, strict=True):
-        commands, ideal = np.array(trace.commands), np.array(trace.ideal)
-        t = trace.dt * np.arange(len(commands))
-        for k, wheel in enumerate(WHEEL_POSITIONS):
-            ax.plot(t, commands[:, k], color=COLOURS[wheel], lw=1.2, label=f"{wheel} commanded")
-            ax.plot(t, ideal[:, k], color=COLOURS[wheel], lw=0.8, ls=":", label=f"{wheel} ideal")
+        t = _commanded_and_ideal(ax, trace)
         sinkage = np.array(trace.sinkage) if trace.sinkage else np.zeros((len(t), 3))
         dug = sinkage.max(axis=1) > dig_in
         if dug.any():

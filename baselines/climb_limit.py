@@ -140,12 +140,12 @@ def summary(cells: list[dict[str, Any]], seeds: int) -> str:
              "| policy | " + " | ".join(f"{rover}, {ground}" for rover, ground in columns) + " |",
              "|---" * (len(columns) + 1) + "|"]
     for policy in policies:
-        cells_ = []
+        row = []
         for rover, ground in columns:
             value = found.get((policy, rover, ground), "—")
-            cells_.append("none" if value is None else
+            row.append("none" if value is None else
                           (f"{value:.1f}" if isinstance(value, float) else str(value)))
-        lines.append(f"| {policy} | " + " | ".join(cells_) + " |")
+        lines.append(f"| {policy} | " + " | ".join(row) + " |")
     return "\n".join(lines) + "\n"
 
 

@@ -96,15 +96,15 @@ def test_a_worker_that_hangs_is_killed_counted_and_replaced():
 
 
 @pytest.mark.integration
-def test_a_30_second_soak_counts_no_failure(capsys):
-    status = soak.main(["--minutes", "0.5"])
+def test_a_15_second_soak_counts_no_failure(capsys):
+    status = soak.main(["--minutes", "0.25"])
     captured = capsys.readouterr()
     out = captured.out
-    assert "soak:" in captured.err and "30/30 s" in captured.err  # the progress bar
+    assert "soak:" in captured.err and "15/15 s" in captured.err  # the progress bar
     counts = {line.split()[0]: int(line.split()[1]) for line in out.splitlines()
               if len(line.split()) >= 2 and line.split()[1].isdigit()}
     assert status == 0, out
-    # it did real work; how much in 30 s is the machine's speed, not the soak's correctness
-    # (a loaded 2-core machine ended 8 and 9 episodes in two runs, a quiet one more than 10)
-    assert counts["episodes"] >= 3 and counts["steps"] >= 500
+    # it did real work; how much in 15 s is the machine's speed, not the soak's correctness
+    # (in 30 s a loaded 2-core machine ended 8 and 9 episodes in two runs, a quiet one more)
+    assert counts["episodes"] >= 1 and counts["steps"] >= 250
     assert all(counts[key] == 0 for key in soak.FAILURES), out

@@ -20,7 +20,7 @@ import numpy as np
 
 from smac_gym.evaluation import metrics
 from smac_gym.evaluation.episode import Trace, run_episode
-from smac_gym.policies.registry import make_policy
+from smac_gym.policies.registry import make_policy, policy_sensors
 from smac_gym.rover.ground import GROUND_PRESETS, Ground
 
 #: Rover names of the evaluation and their environment ids.
@@ -100,7 +100,7 @@ def run_seeds(
     machines) and `summarize`'d together.
     """
     env = gym.make(ROVERS[rover], terrain=terrain, friction=ground_spec(friction),
-                   gravity=gravity)
+                   gravity=gravity, extra_sensors=policy_sensors(policy_name))
     policy = make_policy(policy_name, env, model)
     recorded = Trace(policy_name, terrain, friction, env.unwrapped.dt) if trace else None
     results = [{"seed": seed, **run_episode(env, policy, seed, recorded if k == 0 else None)}

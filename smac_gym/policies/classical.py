@@ -6,6 +6,7 @@ begins on the first call and wherever ``episode_start`` is true).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -120,10 +121,15 @@ class SMACPolicy(_SpeedControllerPolicy):
             through the profile's slopes as deviations of a few hundredths of a
             rad/s, and the wheel servos fight over them, wasting energy
             (``docs/smac.md`` gives the measurement).
+        sensors: optional sensors SMAC also reads (the paper's outlook), from
+            ``("ground_speed", "sinkage")``: the motion model's displacement from the
+            ground-speed sensor, the profile corrected by the sensed sinkage
+            (`smac_gym.smac.estimator`).  The env must have them:
+            ``gym.make(..., extra_sensors=sensors)``.
     """
 
     def __init__(self, env: gym.Env, speed: float | None = None, deadband: float = 0.05,
-                 **params: float) -> None:
+                 sensors: Sequence[str] = (), **params: float) -> None:
         check_raw_observation(env, "SMACPolicy")
         super().__init__(env, speed, deadband)
         self.params = SMACParams(**params)
@@ -132,7 +138,8 @@ class SMACPolicy(_SpeedControllerPolicy):
             self.kinematics, radius, self.rover.obs_slices,
             self.rover.suspension_names, self.params,
             # an encoder step longer than this is impossible: 3x the fastest roll per tick
-            max_roll=MAX_ROLL_FACTOR * self.rover.max_wheel_speed * self.rover.dt * radius)
+            max_roll=MAX_ROLL_FACTOR * self.rover.max_wheel_speed * self.rover.dt * radius,
+            sensors=tuple(sensors), dt=self.rover.dt)
 
     def reset(self, observation: NDArray) -> None:
         """Start a new episode from its first observation (the env's start pose anchors it)."""
@@ -177,9 +184,10 @@ class SMACPolicy(_SpeedControllerPolicy):
     def estimates(self) -> Estimates:
         """The wheel centres, profiles and beliefs of the current estimate (`Estimating`)."""
         centres = np.empty((len(WHEEL_ORDER), 2))
-        for side in SIDES:
+        for k, side in enumerate(SIDES):
             x = self.estimator.position(side)
-            z = self.estimator.profiles[side].height(x)
+            # the profile is the wheel-centre path, over the surface where sinkage is sensed
+            z = self.estimator.profiles[side].height(x) - self.estimator.sinkage[k][1]
             (fx, fz), (bx, bz) = self.estimator.offsets[side]
             centres[side_wheels(side)] = [[x + fx, z + fz], [x, z], [x + bx, z + bz]]
         profiles = {side: self.estimated_profile(side) for side in SIDES}

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -14,8 +16,19 @@ from smac_gym.policies.traction import ContactAngleOraclePolicy, ContactAnglePol
 
 #: The classical policies by name: uniform speed, SMAC and its oracle, contact-angle
 #: traction control and its oracle.
-POLICIES = {"uniform": UniformSpeedPolicy, "smac": SMACPolicy, "oracle": OracleSpeedPolicy,
-            "contact_angle": ContactAnglePolicy, "contact_angle_oracle": ContactAngleOraclePolicy}
+POLICIES: dict[str, Callable[[gym.Env], Policy]] = {
+    "uniform": UniformSpeedPolicy, "smac": SMACPolicy, "oracle": OracleSpeedPolicy,
+    "contact_angle": ContactAnglePolicy, "contact_angle_oracle": ContactAngleOraclePolicy}
+#: The optional sensors (`smac_gym.rover.ground_sensors`) that a sensing policy reads, by
+#: policy: SMAC with the ground-speed sensor, with the sinkage sensors, and with both.  Their
+#: env must be made with them (``gym.make(..., extra_sensors=POLICY_SENSORS[name])``).
+POLICY_SENSORS: dict[str, tuple[str, ...]] = {
+    "smac_ground_speed": ("ground_speed",), "smac_sinkage": ("sinkage",),
+    "smac_sensors": ("ground_speed", "sinkage")}
+#: The policies that read optional sensors, by name (see `POLICY_SENSORS`).
+SENSING: dict[str, Callable[[gym.Env], Policy]] = {
+    name: functools.partial(SMACPolicy, sensors=sensors)
+    for name, sensors in POLICY_SENSORS.items()}
 #: Learned policies, a model folder written by ``agents/train.py``:
 #: ``ppo`` commands speeds itself (in practice corrections to uniform speed),
 #: ``smac+ppo`` corrects SMAC's (see `learned_name`).
@@ -29,8 +42,13 @@ def learned_name(config: dict[str, Any]) -> str:
     return f"smac+{config['algo']}" if base == "smac" else config["algo"]
 
 
+def policy_sensors(name: str) -> tuple[str, ...]:
+    """The optional sensors the policy ``name`` needs on its env (none for most)."""
+    return POLICY_SENSORS.get(name, ())
+
+
 def make_policy(name: str, env: gym.Env, model: str | Path | None = None) -> Policy:
-    """The policy called ``name`` (`POLICIES` or `LEARNED`) for ``env``.
+    """The policy called ``name`` (`POLICIES`, `SENSING` or `LEARNED`) for ``env``.
 
     A learned policy loads the model folder ``model`` (the ``rl`` extra; without
     it, an ImportError that says how to install it); its config.yml must name
@@ -38,8 +56,11 @@ def make_policy(name: str, env: gym.Env, model: str | Path | None = None) -> Pol
     """
     if name in POLICIES:
         return POLICIES[name](env)
+    if name in SENSING:
+        return SENSING[name](env)
     if name not in LEARNED:
-        raise ValueError(f"unknown policy {name!r}; valid: {', '.join([*POLICIES, *LEARNED])}")
+        raise ValueError(f"unknown policy {name!r}; valid: "
+                         f"{', '.join([*POLICIES, *SENSING, *LEARNED])}")
     if model is None:
         raise ValueError(f"policy {name!r} needs a model folder (agents/train.py writes one)")
     held = learned_name(load_config(model))

@@ -29,6 +29,29 @@ and the next good reading corrects what was assumed.  `SMACEstimator.dropped`
 says what the last update dropped.  A dropped tick costs less than a normal one.
 After `RESYNC_TICKS` implausible encoder readings in a row the encoder is
 re-anchored on the current reading (its zero moved).
+
+Optional sensors (the paper's outlook; `smac_gym.rover.ground_sensors`), each an
+option of `SMACEstimator`:
+
+- ``ground_speed``: the predict step's displacement comes from the ground-speed
+  sensor on the body instead of the middle wheel's encoder.  The sensor reads the
+  body's velocity along its own x axis e = (cos θ, −sin θ); the middle wheel
+  centre is the body point plus r (the kinematics' offset, whose change Δr over
+  the tick the suspension angles give), and it moves along the profile, so
+  Δx·(1, s)·e = v·Δt + e·Δr, i.e. Δx = (v·Δt + e·Δr) / (cos θ − s·sin θ) with s
+  the profile's slope under the estimate.  A measured displacement does not
+  overstate the motion when the wheels slip, so its motion kernel has no slip
+  plateau (`MarkovLocalizer.predict`'s ``measured``).  A tick the sensor did not
+  track (quality 0, a dropout), an impossible reading or a dropped attitude falls
+  back on the encoder, as without the sensor.
+- ``sinkage``: the wheels' sensed sinkage k (depth below the undisturbed surface)
+  turns every wheel-centre height into the height of the centre of a wheel resting
+  on the surface, so the profile maps the undisturbed surface (the path a wheel
+  centre would follow with no sinkage) rather than the front wheels' rut: the
+  profile point is T(x̂) − k_m + Δf_z + k_f, and the rear wheel's predicted height
+  mismatch uses Δb_z + k_r − k_m (a following wheel deeper in the rut no longer
+  reads as a dip in the terrain).  An impossible sinkage reading (non-finite, or
+  beyond `MAX_SINKAGE`) keeps that side's last good readings.
 """
 
 from __future__ import annotations
@@ -47,6 +70,10 @@ from smac_gym.smac.terrain_profile import TerrainProfile
 
 #: Implausible encoder readings in a row after which the encoder is re-anchored.
 RESYNC_TICKS = 5
+#: The deepest plausible sinkage reading, m (beyond the wheels' radius no wheel turns).
+MAX_SINKAGE = 0.3
+#: The optional sensors the estimator can use (`smac_gym.rover.ground_sensors` names).
+ESTIMATOR_SENSORS = ("ground_speed", "sinkage")
 
 
 @dataclass(frozen=True)
@@ -80,6 +107,18 @@ class SMACParams:
     """Height mismatch tolerated for the rear wheel."""
     smoothing: int = 9
     """Front-wheel points in the local line fit that smooths the profile (1: none)."""
+    slip_window: int = 10
+    """With the ``ground_speed`` sensor: ticks over which the encoder's distance is
+    compared with the sensor's."""
+    slip_tolerance: float = 0.05
+    """With the ``ground_speed`` sensor: where the two distances over `slip_window`
+    differ by at most this fraction, the wheel is not slipping and the encoder's
+    displacement (the finer one) is used; beyond it, the sensor's (0: always the
+    sensor's)."""
+    sinkage_smoothing: int = 9
+    """Ticks of sinkage readings averaged (with the ``sinkage`` sensor; 1: none).  The
+    readings' noise enters every profile point, and the controller reads slopes over
+    5 mm cells, where 1 mm of noise is a slope of 0.2."""
 
 
 class LocalLineFit:
@@ -119,6 +158,9 @@ class SMACEstimator:
         params: estimator parameters.
         max_roll: the longest arc a middle wheel can roll in one tick, m (a
             longer encoder step is dropped as impossible); None: no limit.
+        sensors: optional sensors to use, from `ESTIMATOR_SENSORS` (the env must
+            have been made with them: ``gym.make(..., extra_sensors=...)``).
+        dt: the control period, s (needed with ``ground_speed``).
     """
 
     def __init__(
@@ -129,7 +171,30 @@ class SMACEstimator:
         suspension_names: list[str],
         params: SMACParams | None = None,
         max_roll: float | None = None,
+        sensors: tuple[str, ...] = (),
+        dt: float | None = None,
     ) -> None:
+        unknown = [name for name in sensors if name not in ESTIMATOR_SENSORS]
+        if unknown:
+            raise ValueError(f"unknown estimator sensors {unknown}; valid: "
+                             f"{', '.join(ESTIMATOR_SENSORS)}")
+        missing = [name for name in sensors if name not in obs_slices]
+        if missing:
+            raise ValueError(f"the observation has no {', '.join(missing)} readings: make the "
+                             f"env with gym.make(..., extra_sensors={tuple(sensors)!r})")
+        if "ground_speed" in sensors and not (dt is not None and dt > 0):
+            raise ValueError("the ground_speed sensor needs the control period dt > 0")
+        self.sensors = tuple(name for name in ESTIMATOR_SENSORS if name in sensors)
+        self.dt = dt
+        self._ground_speed = (obs_slices["ground_speed"].start,
+                              obs_slices["ground_speed_quality"].start
+                              ) if "ground_speed" in sensors else None
+        self._sinkage_readings: list[deque[tuple[float, float, float]]] = []
+        self._distances: list[deque[tuple[float, float]]] = []
+        self._sensor_height0 = [1.0] * len(SIDES)
+        self._sinkage_index = [[obs_slices["sinkage"].start + WHEEL_ORDER.index(f"{p}_{s}")
+                                for p in ("front", "middle", "rear")] for s in SIDES
+                               ] if "sinkage" in sensors else None
         self.kinematics = kinematics
         self.max_roll = math.inf if max_roll is None else float(max_roll)
         self.wheel_radius = wheel_radius
@@ -143,8 +208,13 @@ class SMACEstimator:
         self._guessed = [0.0] * len(SIDES)  # arcs assumed since the last good reading, m
         self._stale = [0] * len(SIDES)  # ticks since the last good encoder reading
         self._carrier = [0.0] * len(SIDES)
+        self._middle = [(0.0, 0.0)] * len(SIDES)  # middle wheel centre from the body, m
+        #: Each side's sensed (front, middle, rear) sinkage, m (zeros without the sensor).
+        self.sinkage = [(0.0, 0.0, 0.0)] * len(SIDES)
         #: What the last `update` (or `reset`) dropped: ``"attitude"`` (pitch or a
-        #: suspension angle) and/or ``"encoder_left"``, ``"encoder_right"``; empty if nothing.
+        #: suspension angle) and/or ``"encoder_left"``, ``"encoder_right"``; with the
+        #: optional sensors, ``"ground_speed_left"``/``"_right"`` (a tick not tracked or
+        #: not plausible: the encoder stood in) and ``"sinkage"``; empty if nothing.
         self.dropped: tuple[str, ...] = ()
         self.profiles: dict[str, TerrainProfile] = {}
         self.localizers: dict[str, MarkovLocalizer] = {}
@@ -167,6 +237,72 @@ class SMACEstimator:
         angles = [a - zero for a, zero in zip(angles, self._zero_angles, strict=True)]
         carrier = [self.kinematics.carrier_pitch(pitch, angles, side, "middle") for side in SIDES]
         return self.kinematics.offsets(pitch, angles), carrier
+
+    def _middle_from_body(self, pitch: float, angles: list[float]) -> list[Vec2]:
+        """Each middle wheel centre relative to the body origin, world-aligned (x, z), m."""
+        pitch -= self._zero_pitch
+        angles = [a - zero for a, zero in zip(angles, self._zero_angles, strict=True)]
+        return [self.kinematics.wheel_centre(pitch, angles, side, "middle") for side in SIDES]
+
+    def _ground_distance(self, observation: NDArray, k: int, slope: float,
+                         attitude: tuple[float, list[float]] | None,
+                         middle_before: Vec2) -> float | None:
+        """Side ``k``'s middle-wheel Δx this tick from the ground-speed sensor, m, or None
+        where the sensor did not track, read something impossible, or the attitude
+        was dropped (the encoder's displacement stands in)."""
+        assert self._ground_speed is not None and self.dt is not None
+        speed_index, quality_index = self._ground_speed
+        speed = float(observation[speed_index])
+        if attitude is None or not float(observation[quality_index]) >= 0.5 or not (
+                abs(speed) * self.dt <= self.max_roll):
+            return None  # NaN fails the comparisons too
+        pitch = attitude[0] - self._zero_pitch
+        ex, ez = math.cos(pitch), -math.sin(pitch)
+        (mx, mz), (bx, bz) = self._middle[k], middle_before
+        along = ex - slope * ez  # (1, s)·e
+        if along < 0.5:  # a path steeper than the body by 60°: no sound reading of it
+            return None
+        speed *= self._sensor_height(k, pitch) / self._sensor_height0[k]
+        return (speed * self.dt + ex * (mx - bx) + ez * (mz - bz)) / along
+
+    def _sensor_height(self, k: int, pitch: float) -> float:
+        """The ground-speed sensor's height above the ground, from the map, m: the body
+        origin (the middle wheel less its offset) above the profile under it less a
+        wheel radius, along the body's down axis (at least 1 cm).  The sensor reads
+        the ground's motion scaled by h₀/h; this undoes it."""
+        side = SIDES[k]
+        x_middle = self.localizers[side].map
+        profile = self.profiles[side]
+        mx, mz = self._middle[k]
+        body_z = profile.height(x_middle) - self.sinkage[k][1] - mz
+        ground = profile.height(x_middle - mx) - self.wheel_radius
+        return max((body_z - ground) / max(math.cos(pitch), 0.1), 0.01)
+
+    def _slipping(self, k: int, rolled: float, measured: float) -> bool:
+        """Whether side ``k``'s encoder overstates the ground sensor's distance over the last
+        `SMACParams.slip_window` tracked ticks by more than the tolerance."""
+        window = self._distances[k]
+        window.append((rolled, measured))
+        encoder = sum(w[0] for w in window)
+        ground = sum(w[1] for w in window)
+        return not abs(encoder - ground) <= self.params.slip_tolerance * abs(encoder)
+
+    def _read_sinkage(self, observation: NDArray) -> bool:
+        """Average in the sinkage readings where all of a side's are plausible; False if
+        any side's were dropped (that side keeps its average)."""
+        assert self._sinkage_index is not None
+        good = True
+        for k, indices in enumerate(self._sinkage_index):
+            depths = tuple(float(observation[i]) for i in indices)
+            if not all(abs(d) <= MAX_SINKAGE for d in depths):  # NaN fails it too
+                good = False
+                continue
+            readings = self._sinkage_readings[k]
+            readings.append(depths)
+            n = len(readings)
+            self.sinkage[k] = (sum(r[0] for r in readings) / n, sum(r[1] for r in readings) / n,
+                               sum(r[2] for r in readings) / n)
+        return good
 
     def reset(self, observation: NDArray, body_x: float, body_z: float) -> None:
         """Start an episode: calibrate on the flat start and lay the flat initial profile.
@@ -201,6 +337,20 @@ class SMACEstimator:
                 sigma_motion_rel=p.sigma_motion_rel, p_slip=p.p_slip, slip_edge=p.slip_edge,
                 grid_origin=profile.x0)
         self.offsets, self._carrier = self._measure(*(attitude or (0.0, zeros)))
+        if self._ground_speed is not None:
+            self._middle = self._middle_from_body(*(attitude or (0.0, zeros)))
+            self._distances = [deque(maxlen=max(1, p.slip_window)) for _ in SIDES]
+        self.sinkage = [(0.0, 0.0, 0.0)] * len(SIDES)
+        if self._sinkage_index is not None:
+            self._sinkage_readings = [deque(maxlen=max(1, p.sinkage_smoothing)) for _ in SIDES]
+            if not self._read_sinkage(observation):
+                self.dropped += ("sinkage",)
+            for k, side in enumerate(SIDES):  # the map is the surface: raise it by the sinkage
+                profile = self.profiles[side]
+                self.profiles[side] = TerrainProfile(profile.x0, profile.z + self.sinkage[k][1],
+                                                     p.cell)
+        if self._ground_speed is not None:  # the height its scale is calibrated at
+            self._sensor_height0 = [self._sensor_height(k, 0.0) for k in range(len(SIDES))]
         self._smoothers = {side: LocalLineFit(p.smoothing) for side in SIDES}
 
     def _roll(self, k: int, encoder: float, carrier: float, carrier_before: float
@@ -237,6 +387,11 @@ class SMACEstimator:
             self.offsets, carrier = self._measure(*attitude)
         else:  # the suspension as last seen: the tick is a motion prediction only
             carrier = self._carrier
+        middle_before = self._middle
+        if self._ground_speed is not None and attitude:
+            self._middle = self._middle_from_body(*attitude)
+        if self._sinkage_index is not None and not self._read_sinkage(observation):
+            dropped += ("sinkage",)
         for k, side in enumerate(SIDES):
             profile, localizer = self.profiles[side], self.localizers[side]
             rolled = self._roll(k, float(observation[self._middle_encoder[k]]), carrier[k],
@@ -248,10 +403,24 @@ class SMACEstimator:
             else:
                 self._rolled[k] = rolled
             slope = profile.slope(localizer.map)
-            localizer.predict(rolled / math.sqrt(1.0 + slope * slope))
+            rolled_dx = rolled / math.sqrt(1.0 + slope * slope)
+            measured = None if self._ground_speed is None else self._ground_distance(
+                observation, k, slope, attitude, middle_before[k])
+            if measured is None:
+                if self._ground_speed is not None:
+                    dropped += (f"ground_speed_{side}",)
+                localizer.predict(rolled_dx)
+            elif self._slipping(k, rolled_dx, measured):
+                localizer.predict(measured, measured=True)
+            else:
+                localizer.predict(rolled_dx)
             if not attitude:
                 continue
             front, rear = self.offsets[side]
+            if self._sinkage_index is not None:  # heights of wheels resting on the surface
+                sunk_front, sunk_middle, sunk_rear = self.sinkage[k]
+                front = (front[0], front[1] + sunk_front - sunk_middle)
+                rear = (rear[0], rear[1] + sunk_rear - sunk_middle)
             first = int(round((localizer.origin - profile.x0) / profile.step))
             n = localizer.n
             front_term = None

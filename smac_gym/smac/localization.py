@@ -179,6 +179,7 @@ class MarkovLocalizer:
             self.origin = grid_origin + cell * round((self.origin - grid_origin) / cell)
         self._offsets = cell * np.arange(self.n)
         self._kernels: dict[int, tuple[int, NDArray[np.float64]]] = {}
+        self._measured_kernels: dict[int, tuple[int, NDArray[np.float64]]] = {}
         self._map: float | None = None
         belief = np.exp(-0.5 * ((self.grid - x0) / sigma_start) ** 2)
         self.belief = belief / belief.sum()
@@ -225,20 +226,25 @@ class MarkovLocalizer:
             self._map = float(self.origin + self.cell * (i + offset))
         return self._map
 
-    def predict(self, distance: float) -> None:
+    def predict(self, distance: float, measured: bool = False) -> None:
         """Motion update for a displacement of ``distance`` m reported by the encoder.
 
+        ``measured``: the displacement was measured over the ground (a ground-speed
+        sensor) rather than rolled by a wheel, so a slipping wheel does not overstate
+        it: the kernel is the no-slip Gaussian alone, without the slip plateau.
         Kernels are cached by the distance rounded to `KERNEL_QUANTUM` (the
         rover repeats the same displacement tick after tick).
         """
         key = round(distance / KERNEL_QUANTUM)
-        cached = self._kernels.get(key)
+        kernels = self._measured_kernels if measured else self._kernels
+        cached = kernels.get(key)
         if cached is None:
             d = key * KERNEL_QUANTUM
             sigma = self.sigma_motion + self.sigma_motion_rel * abs(d)
-            cached = motion_kernel(d, self.cell, sigma, self.p_slip, self.slip_edge)
-            if len(self._kernels) < 4096:
-                self._kernels[key] = cached
+            cached = motion_kernel(d, self.cell, sigma, 0.0 if measured else self.p_slip,
+                                   self.slip_edge)
+            if len(kernels) < 4096:
+                kernels[key] = cached
         self.belief = predict(self._belief, *cached)
 
     def update(self, log_likelihood: NDArray[np.float64]) -> None:

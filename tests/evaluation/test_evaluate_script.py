@@ -134,20 +134,29 @@ def alive(pid):
     return "State:\tZ" not in state
 
 
-def test_bad_outputs_and_model_folders_are_refused_before_any_episode(tmp_path):
+def test_bad_outputs_and_model_folders_are_refused_before_any_episode(tmp_path, capsys):
+    spec = importlib.util.spec_from_file_location("evaluate_refusals", SCRIPT)
+    evaluate = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(evaluate)
+
+    def refused(*args):  # parse_args refuses with exit status 2 and the reason on stderr
+        with pytest.raises(SystemExit) as stopped:
+            evaluate.parse_args(list(args))
+        assert stopped.value.code == 2
+        return capsys.readouterr().err
+
     blocked = tmp_path / "file"
     blocked.write_text("")
-    result = run("--policies", "uniform", "--out", str(blocked / "out"))
-    assert result.returncode == 2 and "cannot write there" in result.stderr
+    assert "cannot write there" in refused("--policies", "uniform", "--out", str(blocked / "o"))
     empty = tmp_path / "model"
     empty.mkdir()
     (empty / "config.yml").write_text("algo: ppo\n")
-    result = run("--policies", "ppo", "--model", str(empty), "--out", str(tmp_path / "e"))
-    assert result.returncode == 2 and f"model folder {empty} lacks model.zip" in result.stderr
+    assert f"model folder {empty} lacks model.zip" in refused(
+        "--policies", "ppo", "--model", str(empty), "--out", str(tmp_path / "e"))
     for name in ("model.zip", "vecnormalize.pkl"):
         (empty / name).write_bytes(b"PK\x03\x04 truncated")
-    result = run("--policies", "ppo", "--model", str(empty), "--out", str(tmp_path / "e"))
-    assert result.returncode == 2 and "not a readable zip" in result.stderr
+    assert "not a readable zip" in refused("--policies", "ppo", "--model", str(empty), "--out",
+                                           str(tmp_path / "e"))
     assert "(default: 4)" in run("--help").stdout
 
 

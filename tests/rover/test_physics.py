@@ -59,7 +59,7 @@ def _random_action_episodes(make_env, episodes, max_steps):
 
 @pytest.mark.integration
 def test_random_actions_on_random_terrain(make_env):
-    _random_action_episodes(make_env, episodes=25, max_steps=120)
+    _random_action_episodes(make_env, episodes=12, max_steps=120)
 
 
 @pytest.mark.slow

@@ -90,7 +90,7 @@ from smac_gym.evaluation.summary import (
     summarize,
 )
 from smac_gym.policies.learned import rl_models
-from smac_gym.policies.registry import LEARNED, POLICIES, SENSING
+from smac_gym.policies.registry import LEARNED, POLICIES, VARIANTS
 from smac_gym.rover.ground import GROUND_PRESETS, Ground
 from smac_gym.rover.state import GRAVITIES, gravity_of
 from smac_gym.rover.terrain import PRESETS
@@ -136,8 +136,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--rovers", nargs="+", default=["rocker_bogie"],
                         help=f"rovers, from: {', '.join(ROVERS)}")
     parser.add_argument("--policies", nargs="+", default=list(POLICIES),
-                        help=f"policies, from: {', '.join([*POLICIES, *SENSING, *LEARNED])} "
-                             "(the smac_* variants read the optional ground sensors)")
+                        help=f"policies, from: {', '.join([*POLICIES, *VARIANTS, *LEARNED])} "
+                             "(smac_*: the optional ground sensors, the joint estimator)")
     parser.add_argument("--model", type=Path, help="model folder of the learned policy (without "
                         "it: agents/trained/<algo>_<rover>)")
     parser.add_argument("--terrains", nargs="+",
@@ -175,7 +175,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     except (ValueError, TypeError) as error:
         parser.error(f"--gravity: {error}")
     checks = (("rover", args.rovers, ROVERS),
-              ("policy", args.policies, [*POLICIES, *SENSING, *LEARNED]),
+              ("policy", args.policies, [*POLICIES, *VARIANTS, *LEARNED]),
               ("terrain", args.terrains or [], PRESETS))
     for kind, names, valid in checks:
         for name in names:

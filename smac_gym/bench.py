@@ -18,6 +18,9 @@ ratios, machines are noisy):
   kinematics, localization, profiling) per control tick over a traverse of the
   ``step`` course, and ``smac_share_of_env_step`` (target ≤ 100 µs and ≤ 5 %);
   ``smac_control_us``: the wheel-speed controller that follows it (both sides);
+* ``joint_update_us``: the same for SMAC's joint estimator (`JointEstimator`, a
+  particle filter over position and profile; pure numpy, so the same with or
+  without numba), and ``joint_share_of_env_step`` (target ≤ 1 ms and ≤ 30 %);
 * ``contact_angle_update_us``: median time of one contact-angle estimator update
   (both sides) per control tick over traverses of the ``step`` course (target
   ≤ 50 µs), ``contact_angle_control_us`` the rest of `ContactAnglePolicy`'s
@@ -137,9 +140,9 @@ def _time_resets(env: gym.Env, repeats: int, new_terrain: bool) -> float:
     return 1e3 * statistics.median(times)
 
 
-def _time_smac(env: gym.Env, episodes: int = 3) -> tuple[float, float]:
+def _time_smac(env: gym.Env, episodes: int = 3, estimator: str = "grid") -> tuple[float, float]:
     """Median µs of SMAC's estimator update and of its controller, timed inside traverses."""
-    policy = SMACPolicy(env)
+    policy = SMACPolicy(env, estimator=estimator)
     estimator = policy.estimator
     updates, controls = [], []
     for seed in range(episodes):
@@ -207,6 +210,7 @@ def run(blocks: int = 2000, resets: int = 200) -> dict[str, Any]:
     _time_steps(env, blocks=100)  # warm up
     env_step, physics_step = _time_steps(env, blocks)
     smac_update, smac_control = _time_smac(env)
+    joint_update, _ = _time_smac(env, estimator="joint")
     contact_update, contact_control, python_update = _time_contact_angles(
         "smac_gym/RockerBogie-v0")
     crab_contact_update, _, crab_python_update = _time_contact_angles("smac_gym/Crab-v0")
@@ -228,6 +232,8 @@ def run(blocks: int = 2000, resets: int = 200) -> dict[str, Any]:
         "reset_new_terrain_ms": round(_time_resets(env, resets // 4, new_terrain=True), 3),
         "smac_update_us": round(smac_update, 1),
         "smac_share_of_env_step": round(smac_update * 1e-6 / env_step, 4),
+        "joint_update_us": round(joint_update, 1),
+        "joint_share_of_env_step": round(joint_update * 1e-6 / env_step, 4),
         "smac_control_us": round(smac_control, 1),
         "contact_angle_update_us": round(contact_update, 1),
         "contact_angle_control_us": round(contact_control, 1),
@@ -299,6 +305,7 @@ TARGETS: dict[str, tuple[str, float]] = {
     "env_step_over_physics": ("<=", 1.10), "real_time_factor": (">=", 15.0),
     "reset_ms": ("<=", 5.0), "smac_update_us": ("<=", 100.0),
     "smac_share_of_env_step": ("<=", 0.05),
+    "joint_update_us": ("<=", 1000.0), "joint_share_of_env_step": ("<=", 0.30),
     "contact_angle_update_us": ("<=", 50.0), "crab_contact_angle_update_us": ("<=", 50.0),
     "contact_angle_over_smac_update": ("<=", 0.25),
     "crab_contact_angle_over_smac_update": ("<=", 0.25),

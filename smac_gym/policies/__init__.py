@@ -8,8 +8,8 @@
   the simulator's true contact angles;
 - `LearnedPolicy`: a model trained by ``agents/train.py`` (loading one needs the
   ``rl`` extra);
-- `make_policy`: any of them by name (`POLICIES`; `SENSING`: SMAC with the optional
-  ground sensors, whose env needs them, `POLICY_SENSORS`);
+- `make_policy`: any of them by name (`POLICIES`; `VARIANTS`: SMAC with the optional
+  ground sensors, whose env needs them (`POLICY_SENSORS`), and the joint estimator);
 - `Estimates` / `Estimating`: the optional ``estimates()`` a policy offers for the
   evaluation to score (SMAC and the contact-angle policy do).
 """
@@ -17,7 +17,7 @@
 from smac_gym.policies.base import Estimates, Estimating, Policy
 from smac_gym.policies.classical import OracleSpeedPolicy, SMACPolicy, UniformSpeedPolicy
 from smac_gym.policies.learned import LearnedPolicy
-from smac_gym.policies.registry import LEARNED, POLICIES, POLICY_SENSORS, SENSING, make_policy
+from smac_gym.policies.registry import LEARNED, POLICIES, POLICY_SENSORS, VARIANTS, make_policy
 from smac_gym.policies.traction import ContactAngleOraclePolicy, ContactAnglePolicy
 
 __all__ = [
@@ -28,7 +28,7 @@ __all__ = [
     "Estimating",
     "POLICIES",
     "POLICY_SENSORS",
-    "SENSING",
+    "VARIANTS",
     "LearnedPolicy",
     "OracleSpeedPolicy",
     "Policy",

@@ -25,10 +25,13 @@ from smac_gym.rover.geometry import SIDES, WHEEL_ORDER, side_wheels
 from smac_gym.rover.kinematics import PlanarKinematics
 from smac_gym.smac.controller import WheelSpeedController
 from smac_gym.smac.estimator import SMACEstimator, SMACParams
+from smac_gym.smac.joint import JointEstimator
 from smac_gym.smac.terrain_profile import TerrainProfile
 
 #: An encoder step beyond this many times what the wheel can roll in a tick is a bad reading.
 MAX_ROLL_FACTOR = 3.0
+#: SMAC's estimators by name.
+ESTIMATORS: dict[str, type[SMACEstimator]] = {"grid": SMACEstimator, "joint": JointEstimator}
 
 
 class UniformSpeedPolicy:
@@ -126,15 +129,21 @@ class SMACPolicy(_SpeedControllerPolicy):
             ground-speed sensor, the profile corrected by the sensed sinkage
             (`smac_gym.smac.estimator`).  The env must have them:
             ``gym.make(..., extra_sensors=sensors)``.
+        estimator: ``"grid"``, SMAC's Markov filter on the profile built from its
+            estimate (`SMACEstimator`), or ``"joint"``, a particle filter over the
+            middle wheel's path and the profile together (`JointEstimator`, the
+            paper's third hypothesis).
     """
 
     def __init__(self, env: gym.Env, speed: float | None = None, deadband: float = 0.05,
-                 sensors: Sequence[str] = (), **params: float) -> None:
+                 sensors: Sequence[str] = (), estimator: str = "grid", **params: float) -> None:
+        if estimator not in ESTIMATORS:
+            raise ValueError(f"unknown estimator {estimator!r}; valid: {', '.join(ESTIMATORS)}")
         check_raw_observation(env, "SMACPolicy")
         super().__init__(env, speed, deadband)
         self.params = SMACParams(**params)
         radius = self.rover.geometry.wheel_radius
-        self.estimator = SMACEstimator(
+        self.estimator = ESTIMATORS[estimator](
             self.kinematics, radius, self.rover.obs_slices,
             self.rover.suspension_names, self.params,
             # an encoder step longer than this is impossible: 3x the fastest roll per tick
@@ -178,8 +187,7 @@ class SMACPolicy(_SpeedControllerPolicy):
 
     def belief(self, side: str) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """The localization belief of ``side``: (grid x in m, probabilities)."""
-        localizer = self.estimator.localizers[side]
-        return localizer.grid, localizer.belief.copy()
+        return self.estimator.belief(side)
 
     def estimates(self) -> Estimates:
         """The wheel centres, profiles and beliefs of the current estimate (`Estimating`)."""

@@ -19,16 +19,21 @@ from smac_gym.policies.traction import ContactAngleOraclePolicy, ContactAnglePol
 POLICIES: dict[str, Callable[[gym.Env], Policy]] = {
     "uniform": UniformSpeedPolicy, "smac": SMACPolicy, "oracle": OracleSpeedPolicy,
     "contact_angle": ContactAnglePolicy, "contact_angle_oracle": ContactAngleOraclePolicy}
-#: The optional sensors (`smac_gym.rover.ground_sensors`) that a sensing policy reads, by
-#: policy: SMAC with the ground-speed sensor, with the sinkage sensors, and with both.  Their
-#: env must be made with them (``gym.make(..., extra_sensors=POLICY_SENSORS[name])``).
+#: SMAC's variants of the paper's outlook, by name: with the ground-speed sensor, with the
+#: sinkage sensors, with both, the joint estimator, and the joint estimator with both sensors
+#: (`SMACPolicy`'s ``sensors`` and ``estimator``).
+VARIANTS: dict[str, Callable[[gym.Env], Policy]] = {
+    "smac_ground_speed": functools.partial(SMACPolicy, sensors=("ground_speed",)),
+    "smac_sinkage": functools.partial(SMACPolicy, sensors=("sinkage",)),
+    "smac_sensors": functools.partial(SMACPolicy, sensors=("ground_speed", "sinkage")),
+    "smac_joint": functools.partial(SMACPolicy, estimator="joint"),
+    "smac_joint_sensors": functools.partial(SMACPolicy, sensors=("ground_speed", "sinkage"),
+                                            estimator="joint"),
+}
+#: The optional sensors (`smac_gym.rover.ground_sensors`) a variant reads: its env must be
+#: made with them (``gym.make(..., extra_sensors=POLICY_SENSORS[name])``).
 POLICY_SENSORS: dict[str, tuple[str, ...]] = {
-    "smac_ground_speed": ("ground_speed",), "smac_sinkage": ("sinkage",),
-    "smac_sensors": ("ground_speed", "sinkage")}
-#: The policies that read optional sensors, by name (see `POLICY_SENSORS`).
-SENSING: dict[str, Callable[[gym.Env], Policy]] = {
-    name: functools.partial(SMACPolicy, sensors=sensors)
-    for name, sensors in POLICY_SENSORS.items()}
+    name: tuple(make.keywords.get("sensors", ())) for name, make in VARIANTS.items()}
 #: Learned policies, a model folder written by ``agents/train.py``:
 #: ``ppo`` commands speeds itself (in practice corrections to uniform speed),
 #: ``smac+ppo`` corrects SMAC's (see `learned_name`).
@@ -48,7 +53,7 @@ def policy_sensors(name: str) -> tuple[str, ...]:
 
 
 def make_policy(name: str, env: gym.Env, model: str | Path | None = None) -> Policy:
-    """The policy called ``name`` (`POLICIES`, `SENSING` or `LEARNED`) for ``env``.
+    """The policy called ``name`` (`POLICIES`, `VARIANTS` or `LEARNED`) for ``env``.
 
     A learned policy loads the model folder ``model`` (the ``rl`` extra; without
     it, an ImportError that says how to install it); its config.yml must name
@@ -56,11 +61,11 @@ def make_policy(name: str, env: gym.Env, model: str | Path | None = None) -> Pol
     """
     if name in POLICIES:
         return POLICIES[name](env)
-    if name in SENSING:
-        return SENSING[name](env)
+    if name in VARIANTS:
+        return VARIANTS[name](env)
     if name not in LEARNED:
         raise ValueError(f"unknown policy {name!r}; valid: "
-                         f"{', '.join([*POLICIES, *SENSING, *LEARNED])}")
+                         f"{', '.join([*POLICIES, *VARIANTS, *LEARNED])}")
     if model is None:
         raise ValueError(f"policy {name!r} needs a model folder (agents/train.py writes one)")
     held = learned_name(load_config(model))

@@ -271,7 +271,7 @@ class SMACEstimator:
         wheel radius, along the body's down axis (at least 1 cm).  The sensor reads
         the ground's motion scaled by h₀/h; this undoes it."""
         side = SIDES[k]
-        x_middle = self.localizers[side].map
+        x_middle = self.position(side)
         profile = self.profiles[side]
         mx, mz = self._middle[k]
         body_z = profile.height(x_middle) - self.sinkage[k][1] - mz
@@ -380,7 +380,6 @@ class SMACEstimator:
 
     def update(self, observation: NDArray) -> None:
         """One tick of both sides: predict, update, extend the profile (bad readings dropped)."""
-        p = self.params
         attitude = self._attitude(observation)
         dropped = () if attitude else ("attitude",)
         if attitude:
@@ -393,7 +392,6 @@ class SMACEstimator:
         if self._sinkage_index is not None and not self._read_sinkage(observation):
             dropped += ("sinkage",)
         for k, side in enumerate(SIDES):
-            profile, localizer = self.profiles[side], self.localizers[side]
             rolled = self._roll(k, float(observation[self._middle_encoder[k]]), carrier[k],
                                 self._carrier[k])
             if rolled is None:  # the motion model's guess: as the last good tick
@@ -402,18 +400,18 @@ class SMACEstimator:
                 self._guessed[k] += rolled
             else:
                 self._rolled[k] = rolled
-            slope = profile.slope(localizer.map)
+            slope = self.profiles[side].slope(self.position(side))
             rolled_dx = rolled / math.sqrt(1.0 + slope * slope)
             measured = None if self._ground_speed is None else self._ground_distance(
                 observation, k, slope, attitude, middle_before[k])
             if measured is None:
                 if self._ground_speed is not None:
                     dropped += (f"ground_speed_{side}",)
-                localizer.predict(rolled_dx)
+                self._predict(side, rolled_dx, measured=False)
             elif self._slipping(k, rolled_dx, measured):
-                localizer.predict(measured, measured=True)
+                self._predict(side, measured, measured=True)
             else:
-                localizer.predict(rolled_dx)
+                self._predict(side, rolled_dx, measured=False)
             if not attitude:
                 continue
             front, rear = self.offsets[side]
@@ -421,25 +419,41 @@ class SMACEstimator:
                 sunk_front, sunk_middle, sunk_rear = self.sinkage[k]
                 front = (front[0], front[1] + sunk_front - sunk_middle)
                 rear = (rear[0], rear[1] + sunk_rear - sunk_middle)
-            first = int(round((localizer.origin - profile.x0) / profile.step))
-            n = localizer.n
-            front_term = None
-            if p.front_term:
-                known = int(math.floor((profile.end - front[0] - localizer.origin) / p.cell)) + 1
-                front_term = (profile.heights_on_grid(first, n, front[0]), front, p.sigma_front,
-                              known)
-            localizer.update(sensor_log_likelihood(
-                profile.heights_on_grid(first, n, 0.0), profile.heights_on_grid(first, n, rear[0]),
-                rear, p.sigma_rear, front_term))
-            x = localizer.map
-            profile.add(*self._smoothers[side].add(x + front[0], profile.height(x) + front[1]))
+            self._correct(side, front, rear)
         self._carrier = carrier
         self.dropped = dropped
+
+    def _predict(self, side: str, distance: float, measured: bool) -> None:
+        """The motion update of ``side`` for a middle-wheel Δx of ``distance``, m
+        (``measured``: by the ground-speed sensor, not rolled by the encoder)."""
+        self.localizers[side].predict(distance, measured=measured)
+
+    def _correct(self, side: str, front: Vec2, rear: Vec2) -> None:
+        """The measurement update of ``side`` with Δf and Δb (m), then the profile's new point."""
+        p = self.params
+        profile, localizer = self.profiles[side], self.localizers[side]
+        first = int(round((localizer.origin - profile.x0) / profile.step))
+        n = localizer.n
+        front_term = None
+        if p.front_term:
+            known = int(math.floor((profile.end - front[0] - localizer.origin) / p.cell)) + 1
+            front_term = (profile.heights_on_grid(first, n, front[0]), front, p.sigma_front,
+                          known)
+        localizer.update(sensor_log_likelihood(
+            profile.heights_on_grid(first, n, 0.0), profile.heights_on_grid(first, n, rear[0]),
+            rear, p.sigma_rear, front_term))
+        x = localizer.map
+        profile.add(*self._smoothers[side].add(x + front[0], profile.height(x) + front[1]))
 
     def position(self, side: str) -> float:
         """The middle wheel's estimated x̂ (the belief's maximum), m."""
         return self.localizers[side].map
 
+    def belief(self, side: str) -> tuple[NDArray, NDArray]:
+        """The localization belief of ``side``: (cell x in m, probabilities)."""
+        localizer = self.localizers[side]
+        return localizer.grid, localizer.belief.copy()
+
     def front_position(self, side: str) -> float:
         """The front wheel's estimated x, m: x̂ + Δf_x."""
-        return self.localizers[side].map + self.offsets[side][0][0]
+        return self.position(side) + self.offsets[side][0][0]

@@ -1,0 +1,90 @@
+"""SMAC's variants of the paper's outlook: the optional ground sensors and the joint estimator."""
+
+import numpy as np
+import pytest
+
+from smac_gym.policies import SMACPolicy, make_policy
+from smac_gym.rover.geometry import WHEEL_ORDER
+from smac_gym.smac.joint import ParticleProfiles
+from smac_gym.smac.terrain_profile import TerrainProfile
+
+MIDDLE_LEFT = WHEEL_ORDER.index("middle_left")
+
+
+def test_a_sensor_the_env_lacks_and_an_unknown_estimator_are_refused(make_env):
+    env = make_env(terrain="hill")
+    with pytest.raises(ValueError, match=r"extra_sensors=\('ground_speed',\)"):
+        SMACPolicy(env, sensors=("ground_speed",))
+    with pytest.raises(ValueError, match="valid: ground_speed, sinkage"):
+        SMACPolicy(make_env(terrain="hill", extra_sensors=("sinkage",)), sensors=("sonar",))
+    with pytest.raises(ValueError, match="valid: grid, joint"):
+        SMACPolicy(env, estimator="kalman")
+
+
+def test_one_particle_lays_the_profile_the_grid_estimator_lays():
+    start = TerrainProfile.flat(-0.5, 0.2, 0.1, 0.005)
+    single = TerrainProfile.flat(-0.5, 0.2, 0.1, 0.005)
+    cloud = ParticleProfiles(start, 0.0, 1, smoothing=1, rng=np.random.default_rng(0))
+    rng = np.random.default_rng(1)
+    x = 0.2
+    for _ in range(200):  # forward, back, in place, a jump of several cells
+        x += rng.choice([0.004, 0.0, -0.003, 0.017, 0.0021])
+        z = 0.1 + 0.05 * np.sin(8 * x)
+        single.add(x, z)
+        cloud.add(np.array([x]), np.array([z]))
+    assert cloud.n[0] == len(single.z)
+    np.testing.assert_allclose(cloud.z[0, : cloud.n[0]], single.z, atol=1e-12)
+    for probe in (-0.3, 0.25, single.end - 0.0012):
+        assert cloud.heights(np.array([probe]))[0] == pytest.approx(single.height(probe),
+                                                                    abs=1e-12)
+
+
+def drive(env, policy, ticks, seed=0):
+    """SMAC drives ``ticks``; the left middle wheel's estimate error at each tick, m."""
+    obs, info = env.reset(seed=seed)
+    errors = []
+    for tick in range(ticks):
+        action, _ = policy.predict(obs, episode_start=tick == 0)
+        assert np.isfinite(action).all()
+        errors.append(policy.position_estimate("left") - info["wheel_centres"][MIDDLE_LEFT, 0])
+        obs, _, terminated, truncated, info = env.step(action)
+        if terminated or truncated:
+            break
+    return np.array(errors)
+
+
+@pytest.mark.integration  # two sand traverses
+def test_on_slack_sand_the_ground_speed_sensor_stops_the_encoders_drift(make_env):
+    env = make_env(terrain="stones", friction="sand_slack",
+                   extra_sensors=("ground_speed", "sinkage"))
+    encoder = drive(env, make_policy("smac", env), 220)
+    sensed = drive(env, make_policy("smac_sensors", env), 220)
+    assert encoder[-1] > 0.05  # the slipping wheels' encoders overstate the distance
+    assert abs(sensed[-1]) < 0.5 * encoder[-1]
+    assert np.sqrt(np.mean(sensed**2)) < 0.5 * np.sqrt(np.mean(encoder**2))
+
+
+def test_the_joint_estimator_localizes_on_the_hill_and_repeats_itself(make_env):
+    env = make_env(terrain="hill")
+    first = drive(env, SMACPolicy(env, estimator="joint"), 150)
+    again = drive(env, SMACPolicy(env, estimator="joint"), 150)
+    assert np.sqrt(np.mean(first**2)) < 0.015
+    np.testing.assert_array_equal(first, again)  # seeded draws: the same episode twice
+
+
+def test_the_joint_estimator_drops_impossible_readings(make_env):
+    env = make_env(terrain="step")
+    policy = SMACPolicy(env, estimator="joint")
+    obs, _ = env.reset(seed=0)
+    policy.predict(obs, episode_start=True)
+    for tick in range(60):
+        obs, *_ = env.step(policy.act())
+        read = np.full_like(obs, np.nan) if tick % 10 == 9 else obs
+        if tick == 30:
+            read = obs.copy()
+            read[env.unwrapped.obs_slices["imu_pitch"]] += 10.0
+        action, _ = policy.predict(read)
+        assert np.isfinite(action).all()
+        assert np.isfinite(policy.position_estimate("left"))
+    grid, belief = policy.belief("left")
+    assert belief.sum() == pytest.approx(1.0) and len(grid) == len(belief)

@@ -22,7 +22,7 @@ POLICIES: dict[str, Callable[[gym.Env], Policy]] = {
 #: SMAC's variants of the paper's outlook, by name: with the ground-speed sensor, with the
 #: sinkage sensors, with both, the joint estimator, and the joint estimator with both sensors
 #: (`SMACPolicy`'s ``sensors`` and ``estimator``).
-VARIANTS: dict[str, Callable[[gym.Env], Policy]] = {
+VARIANTS: dict[str, functools.partial[SMACPolicy]] = {
     "smac_ground_speed": functools.partial(SMACPolicy, sensors=("ground_speed",)),
     "smac_sinkage": functools.partial(SMACPolicy, sensors=("sinkage",)),
     "smac_sensors": functools.partial(SMACPolicy, sensors=("ground_speed", "sinkage")),

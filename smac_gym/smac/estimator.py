@@ -293,7 +293,8 @@ class SMACEstimator:
         assert self._sinkage_index is not None
         good = True
         for k, indices in enumerate(self._sinkage_index):
-            depths = tuple(float(observation[i]) for i in indices)
+            front, middle, rear = (float(observation[i]) for i in indices)
+            depths = (front, middle, rear)
             if not all(abs(d) <= MAX_SINKAGE for d in depths):  # NaN fails it too
                 good = False
                 continue
@@ -381,7 +382,7 @@ class SMACEstimator:
     def update(self, observation: NDArray) -> None:
         """One tick of both sides: predict, update, extend the profile (bad readings dropped)."""
         attitude = self._attitude(observation)
-        dropped = () if attitude else ("attitude",)
+        dropped: tuple[str, ...] = () if attitude else ("attitude",)
         if attitude:
             self.offsets, carrier = self._measure(*attitude)
         else:  # the suspension as last seen: the tick is a motion prediction only

@@ -5,6 +5,7 @@ import pytest
 
 from smac_gym.policies import SMACPolicy, make_policy
 from smac_gym.rover.geometry import WHEEL_ORDER
+from smac_gym.smac.estimator import LocalLineFit
 from smac_gym.smac.joint import ParticleProfiles
 from smac_gym.smac.terrain_profile import TerrainProfile
 
@@ -37,6 +38,19 @@ def test_one_particle_lays_the_profile_the_grid_estimator_lays():
     for probe in (-0.3, 0.25, single.end - 0.0012):
         assert cloud.heights(np.array([probe]))[0] == pytest.approx(single.height(probe),
                                                                     abs=1e-12)
+
+
+def test_the_particles_smooth_their_points_as_the_grid_estimators_line_fit():
+    start = TerrainProfile.flat(-0.5, 0.2, 0.1, 0.005)
+    cloud = ParticleProfiles(start, 0.0, 2, smoothing=9, rng=np.random.default_rng(0))
+    fits = [LocalLineFit(9), LocalLineFit(9)]
+    rng = np.random.default_rng(2)
+    x = np.array([0.2, 0.25])
+    for _ in range(300):
+        x = x + rng.choice([0.004, 0.0, 0.006], size=2)
+        z = 0.1 + 0.05 * np.sin(8 * x) + 0.002 * rng.standard_normal(2)
+        expected = [fit.add(xi, zi)[1] for fit, xi, zi in zip(fits, x, z, strict=True)]
+        np.testing.assert_allclose(cloud._smooth(x, z), expected, atol=1e-9)
 
 
 def drive(env, policy, ticks, seed=0):

@@ -119,6 +119,10 @@ class SMACParams:
     """Ticks of sinkage readings averaged (with the ``sinkage`` sensor; 1: none).  The
     readings' noise enters every profile point, and the controller reads slopes over
     5 mm cells, where 1 mm of noise is a slope of 0.2."""
+    sinkage_jump: float = 0.005
+    """A reading this far (m) from its wheel's average restarts the side's average: a
+    wheel stepping onto a rigid board or off it changes its sinkage at once, and an
+    average over the ticks before would lag it."""
 
 
 class LocalLineFit:
@@ -299,6 +303,9 @@ class SMACEstimator:
                 good = False
                 continue
             readings = self._sinkage_readings[k]
+            if any(abs(d - mean) > self.params.sinkage_jump
+                   for d, mean in zip(depths, self.sinkage[k], strict=True)):
+                readings.clear()
             readings.append(depths)
             n = len(readings)
             self.sinkage[k] = (sum(r[0] for r in readings) / n, sum(r[1] for r in readings) / n,

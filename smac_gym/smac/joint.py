@@ -69,6 +69,7 @@ class ParticleProfiles:
         self.last_x = np.full(count, profile.end)
         self.x = np.full(count, float(x))
         self.log_w = np.zeros(count)
+        self._weights: NDArray[np.float64] | None = None
         self._rows = np.arange(count)
         self._k = max(1, int(round(SLOPE_BASE / self.step)))
         self._ring_x = np.zeros((count, max(1, smoothing)))
@@ -78,9 +79,11 @@ class ParticleProfiles:
 
     @property
     def weights(self) -> NDArray[np.float64]:
-        """Normalised weights."""
-        w = np.exp(self.log_w - self.log_w.max())
-        return w / w.sum()
+        """Normalised weights (computed once per change of the log-weights)."""
+        if self._weights is None:
+            w = np.exp(self.log_w - self.log_w.max())
+            self._weights = w / w.sum()
+        return self._weights
 
     # -------------------------------------------------------------- the profiles
     def heights(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -161,6 +164,7 @@ class ParticleProfiles:
         residual = (self.heights(self.x + rear[0]) - middle - rear[1]) / sigma
         self.log_w -= 0.5 * residual * residual
         self.log_w -= self.log_w.max()
+        self._weights = None
         index = self._resample_index()
         if index is not None:
             self.x, self.n, self.last_x = self.x[index], self.n[index], self.last_x[index]
@@ -168,6 +172,7 @@ class ParticleProfiles:
             self._ring_x, self._ring_z = self._ring_x[index], self._ring_z[index]
             self._sums = self._sums[:, index]
             self.log_w = np.zeros(len(index))
+            self._weights = None
             middle = middle[index]
         self.add(self.x + front[0], middle + front[1])
 

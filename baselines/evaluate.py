@@ -12,7 +12,9 @@ stones on the smoothed and the slack sand) for uniform speed, SMAC and its
 oracle, contact-angle traction control and its oracle (``--policies ppo``,
 ``sac``, ``smac+ppo`` or ``smac+sac`` adds a learned policy: the model in
 ``agents/trained/<name>_<rover>``, ``+`` written ``_``, or ``--model PATH``, a
-folder written by ``agents/train.py``), and
+folder written by ``agents/train.py``; ``smac_ground_speed``, ``smac_sinkage``,
+``smac_sensors``, ``smac_joint`` and ``smac_joint_sensors`` add SMAC's variants of the
+paper's outlook, their env made with the optional sensors they read, docs/outlook.md), and
 writes to ``--out``: ``summary.json`` / ``.csv`` / ``.md`` (the table, also
 printed), ``episodes.csv`` (every episode's metrics, by seed: policies on the
 same course and seed drove the same ground), ``run.json`` (command line, seeds,

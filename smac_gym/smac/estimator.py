@@ -33,25 +33,31 @@ re-anchored on the current reading (its zero moved).
 Optional sensors (the paper's outlook; `smac_gym.rover.ground_sensors`), each an
 option of `SMACEstimator`:
 
-- ``ground_speed``: the predict step's displacement comes from the ground-speed
-  sensor on the body instead of the middle wheel's encoder.  The sensor reads the
-  body's velocity along its own x axis e = (cos θ, −sin θ); the middle wheel
-  centre is the body point plus r (the kinematics' offset, whose change Δr over
-  the tick the suspension angles give), and it moves along the profile, so
-  Δx·(1, s)·e = v·Δt + e·Δr, i.e. Δx = (v·Δt + e·Δr) / (cos θ − s·sin θ) with s
-  the profile's slope under the estimate.  A measured displacement does not
-  overstate the motion when the wheels slip, so its motion kernel has no slip
-  plateau (`MarkovLocalizer.predict`'s ``measured``).  A tick the sensor did not
-  track (quality 0, a dropout), an impossible reading or a dropped attitude falls
-  back on the encoder, as without the sensor.
+- ``ground_speed``: where the middle wheel slips, the predict step's displacement
+  comes from the ground-speed sensor on the body rather than from the wheel's
+  encoder.  The sensor reads the body's velocity along its own x axis
+  e = (cos θ, −sin θ), scaled by h₀/h, which its height predicted from the map
+  undoes; the middle wheel centre is the body point plus r (the kinematics'
+  offset, whose change Δr over the tick the suspension angles give), and it moves
+  along the profile, so Δx·(1, s)·e = v·Δt + e·Δr, i.e.
+  Δx = (v·Δt + e·Δr) / (cos θ − s·sin θ) with s the profile's slope under the
+  estimate.  Where the encoder's and the sensor's distances over the last
+  `SMACParams.slip_window` ticks agree within `SMACParams.slip_tolerance`, the
+  wheel does not slip and the encoder's (finer) displacement is used; beyond it,
+  the sensor's, whose motion kernel has no slip plateau (a measured displacement
+  does not overstate the motion; `MarkovLocalizer.predict`'s ``measured``).  A
+  tick the sensor did not track (quality 0, a dropout), an impossible reading or
+  a dropped attitude falls back on the encoder, as without the sensor.
 - ``sinkage``: the wheels' sensed sinkage k (depth below the undisturbed surface)
   turns every wheel-centre height into the height of the centre of a wheel resting
   on the surface, so the profile maps the undisturbed surface (the path a wheel
   centre would follow with no sinkage) rather than the front wheels' rut: the
   profile point is T(x̂) − k_m + Δf_z + k_f, and the rear wheel's predicted height
   mismatch uses Δb_z + k_r − k_m (a following wheel deeper in the rut no longer
-  reads as a dip in the terrain).  An impossible sinkage reading (non-finite, or
-  beyond `MAX_SINKAGE`) keeps that side's last good readings.
+  reads as a dip in the terrain).  The readings are averaged over
+  `SMACParams.sinkage_smoothing` ticks, restarted by a jump (a wheel onto or off
+  a rigid board); an impossible reading (non-finite, or beyond `MAX_SINKAGE`)
+  keeps that side's average.
 """
 
 from __future__ import annotations

@@ -203,17 +203,19 @@ def _time_contact_angles(env_id: str, episodes: int = 3) -> tuple[float, float, 
     return 1e6 * update, 1e6 * (statistics.median(predicts) - update - python), 1e6 * python
 
 
-def run(blocks: int = 2000, resets: int = 200) -> dict[str, Any]:
-    """Measure the environment on the ``step`` course; returns the figures."""
+def run(blocks: int = 2000, resets: int = 200, traverses: int = 3) -> dict[str, Any]:
+    """Measure the environment on the ``step`` course; returns the figures (the estimators
+    timed over ``traverses`` traverses each)."""
     env = gym.make("smac_gym/RockerBogie-v0", terrain="step")
     rover = env.unwrapped
     _time_steps(env, blocks=100)  # warm up
     env_step, physics_step = _time_steps(env, blocks)
-    smac_update, smac_control = _time_smac(env)
-    joint_update, _ = _time_smac(env, estimator="joint")
+    smac_update, smac_control = _time_smac(env, traverses)
+    joint_update, _ = _time_smac(env, traverses, estimator="joint")
     contact_update, contact_control, python_update = _time_contact_angles(
-        "smac_gym/RockerBogie-v0")
-    crab_contact_update, _, crab_python_update = _time_contact_angles("smac_gym/Crab-v0")
+        "smac_gym/RockerBogie-v0", traverses)
+    crab_contact_update, _, crab_python_update = _time_contact_angles("smac_gym/Crab-v0",
+                                                                      traverses)
     # on the hill, which the rover crosses on both grounds (on sand the step is a
     # rigid ledge it stays stuck at)
     rigid = gym.make("smac_gym/RockerBogie-v0", terrain="hill")
@@ -376,6 +378,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", action="store_true", help="print one JSON object last")
     parser.add_argument("--blocks", type=int, default=2000,
                         help="alternating env-step / physics timing blocks")
+    parser.add_argument("--traverses", type=int, default=3,
+                        help="traverses of the step over which each estimator is timed")
     parser.add_argument("--collision", action="store_true",
                         help="also compare heightfield resolutions with convex pieces")
     parser.add_argument("--check", action="store_true",
@@ -384,7 +388,9 @@ def main(argv: list[str] | None = None) -> int:
                         help="run folder written (docs: --out docs/performance/bench)")
     args = parser.parse_args(argv)
     started = time.perf_counter()
-    result = run(blocks=args.blocks)
+    if args.traverses < 1:
+        parser.error("--traverses must be at least 1")
+    result = run(blocks=args.blocks, traverses=args.traverses)
     if args.collision:
         result["collision"] = compare_collision()
     result["missed"] = missed(result)

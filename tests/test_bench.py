@@ -7,7 +7,8 @@ from smac_gym import bench
 
 @pytest.mark.integration
 def test_bench_prints_one_json_object_last_and_writes_its_run_folder(capsys, tmp_path):
-    status = bench.main(["--json", "--blocks", "50", "--check", "--out", str(tmp_path)])
+    status = bench.main(["--json", "--blocks", "50", "--traverses", "1", "--check",
+                         "--out", str(tmp_path)])
     figures = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert json.loads((tmp_path / "bench.json").read_text()) == figures
     run = json.loads((tmp_path / "run.json").read_text())

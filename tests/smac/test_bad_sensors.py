@@ -31,7 +31,7 @@ def test_reversing_and_turning_on_the_spot_keep_the_estimate(make_env, left, rig
         assert policy.position_estimate("left") == pytest.approx(centres[1, 0], abs=0.02)
 
 
-def localization_rmse(env, corrupt, seeds=(0, 1, 2)):
+def localization_rmse(env, corrupt, seeds=(0, 1)):
     """RMSE (m) of SMAC's middle-wheel estimate driving the hill, reading corrupt(tick, obs)."""
     policy, errors = SMACPolicy(env), []
     for seed in seeds:

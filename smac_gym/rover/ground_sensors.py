@@ -42,8 +42,9 @@ wheel–soil boundary would read it, with white noise of σ `sinkage_std` plus
 relative error on sinkage above 5 mm).
 
 ``sensor_noise`` (the env's ``scale``) multiplies every σ and both dropout rates;
-``scale = 0`` gives exact readings (the mount point's true velocity, the true
-sinkage, no dropouts).  The sources and what they do and do not give are in
+``scale = 0`` gives noise-free readings (the mount point's velocity as its lens
+sees it, h₀/h included, which is the sensor's principle rather than its noise; the
+true sinkage; no dropouts).  The sources and what they do and do not give are in
 docs/environment.md ("Optional sensors").
 """
 
@@ -170,11 +171,12 @@ class GroundSensors:
         lever = self._lever(state)
         velocity = state.base_linear_velocity + np.cross(state.base_angular_velocity, lever)
         planar = (state.rotation.T @ velocity)[:2]  # parallel to the underside: body x, y
-        if self.scale == 0.0:
-            return {"ground_speed": planar, "ground_speed_quality": np.ones(1)}
         n = self.noise
         mount = state.base_position + lever
         height = self._height(state, terrain, mount)
+        if self.scale == 0.0:  # no noise; the lens's optics are the sensor's principle
+            return {"ground_speed": planar * self._height0 / height,
+                    "ground_speed_quality": np.ones(1)}
         white = rng.standard_normal(2) * self.scale * n.flow_white_std
         rigid = not on_soil or bool(np.interp(mount[0], terrain.x, terrain.rigid_left) > 0.5)
         dropout = min(1.0, self.scale * (n.flow_dropout_rigid if rigid else n.flow_dropout_soil))

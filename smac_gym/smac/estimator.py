@@ -125,10 +125,15 @@ class SMACParams:
     """Ticks of sinkage readings averaged (with the ``sinkage`` sensor; 1: none).  The
     readings' noise enters every profile point, and the controller reads slopes over
     5 mm cells, where 1 mm of noise is a slope of 0.2."""
-    sinkage_jump: float = 0.005
-    """A reading this far (m) from its wheel's average restarts the side's average: a
-    wheel stepping onto a rigid board or off it changes its sinkage at once, and an
-    average over the ticks before would lag it."""
+    sinkage_std: float = 0.001
+    """The sinkage sensor's noise, m, plus ``sinkage_relative_std`` of the depth (the
+    env's `GroundSensorNoise` defaults: what the sensor's datasheet would say)."""
+    sinkage_relative_std: float = 0.1
+    """The sinkage sensor's noise as a fraction of the depth."""
+    sinkage_jump: float = 3.0
+    """A reading this many noise σ's from its wheel's average restarts that wheel's
+    average: a wheel stepping onto a rigid board or off it changes its sinkage at once,
+    and an average over the ticks before would lag it."""
 
 
 class LocalLineFit:
@@ -199,9 +204,10 @@ class SMACEstimator:
         self._ground_speed = (obs_slices["ground_speed"].start,
                               obs_slices["ground_speed_quality"].start
                               ) if "ground_speed" in sensors else None
-        self._sinkage_readings: list[deque[tuple[float, float, float]]] = []
+        self._sinkage_readings: list[list[deque[float]]] = []  # per side, per wheel
         self._distances: list[deque[tuple[float, float]]] = []
-        self._sensor_height0 = [1.0] * len(SIDES)
+        self._sensor_height0 = 1.0
+        self._had_attitude = False
         self._sinkage_index = [[obs_slices["sinkage"].start + WHEEL_ORDER.index(f"{p}_{s}")
                                 for p in ("front", "middle", "rear")] for s in SIDES
                                ] if "sinkage" in sensors else None
@@ -254,43 +260,46 @@ class SMACEstimator:
         angles = [a - zero for a, zero in zip(angles, self._zero_angles, strict=True)]
         return [self.kinematics.wheel_centre(pitch, angles, side, "middle") for side in SIDES]
 
-    def _ground_distance(self, observation: NDArray, k: int, slope: float,
-                         attitude: tuple[float, list[float]] | None,
-                         middle_before: Vec2) -> float | None:
-        """Side ``k``'s middle-wheel Δx this tick from the ground-speed sensor, m, or None
-        where the sensor did not track, read something impossible, or the attitude
-        was dropped (the encoder's displacement stands in)."""
+    def _ground_speed_reading(self, observation: NDArray, pitch: float) -> float | None:
+        """The body's speed along its x axis from the ground-speed sensor this tick, m/s,
+        its h₀/h scale undone; None where the sensor did not track or read something
+        impossible (the encoder's displacement stands in)."""
         assert self._ground_speed is not None and self.dt is not None
         speed_index, quality_index = self._ground_speed
         speed = float(observation[speed_index])
-        if attitude is None or not float(observation[quality_index]) >= 0.5 or not (
+        if not float(observation[quality_index]) >= 0.5 or not (
                 abs(speed) * self.dt <= self.max_roll):
             return None  # NaN fails the comparisons too
-        pitch = attitude[0] - self._zero_pitch
+        return speed * self._sensor_height(pitch) / self._sensor_height0
+
+    def _ground_distance(self, speed: float, k: int, slope: float, pitch: float,
+                         middle_before: Vec2) -> float | None:
+        """Side ``k``'s middle-wheel Δx this tick from the body's speed along its x axis
+        (m/s), m: Δx·(1, s)·e = v·Δt + e·Δr; None on a path too steep for the body."""
+        assert self.dt is not None
         ex, ez = math.cos(pitch), -math.sin(pitch)
         (mx, mz), (bx, bz) = self._middle[k], middle_before
-        along = ex - slope * ez  # (1, s)·e
+        along = ex + slope * ez  # (1, s)·e = cos θ − s·sin θ
         if along < 0.5:  # a path steeper than the body by 60°: no sound reading of it
             return None
-        speed *= self._sensor_height(k, pitch) / self._sensor_height0[k]
         return (speed * self.dt + ex * (mx - bx) + ez * (mz - bz)) / along
 
-    def _sensor_height(self, k: int, pitch: float) -> float:
+    def _sensor_height(self, pitch: float) -> float:
         """The ground-speed sensor's height above the ground, from the map, m: the body
-        origin (the middle wheel less its offset) above the profile under it less a
-        wheel radius, along the body's down axis (at least 1 cm).  The sensor reads
-        the ground's motion scaled by h₀/h; this undoes it."""
-        side = SIDES[k]
-        x_middle = self.position(side)
-        profile = self.profiles[side]
-        mx, mz = self._middle[k]
-        body_z = profile.height(x_middle) - self.sinkage[k][1] - mz
+        origin (the left middle wheel less its offset) above the left profile under it
+        less a wheel radius, along the body's down axis (at least 1 cm); the sensor looks
+        at the left track.  It reads the ground's motion scaled by h₀/h; this undoes it."""
+        x_middle = self.position("left")
+        profile = self.profiles["left"]
+        mx, mz = self._middle[0]
+        body_z = profile.height(x_middle) - self.sinkage[0][1] - mz
         ground = profile.height(x_middle - mx) - self.wheel_radius
         return max((body_z - ground) / max(math.cos(pitch), 0.1), 0.01)
 
     def _slipping(self, k: int, rolled: float, measured: float) -> bool:
-        """Whether side ``k``'s encoder overstates the ground sensor's distance over the last
-        `SMACParams.slip_window` tracked ticks by more than the tolerance."""
+        """Whether side ``k``'s encoder distance differs from the ground sensor's over the
+        last `SMACParams.slip_window` tracked ticks by more than the tolerance (a slipping
+        wheel overstates it; a frozen encoder understates it)."""
         window = self._distances[k]
         window.append((rolled, measured))
         encoder = sum(w[0] for w in window)
@@ -298,8 +307,8 @@ class SMACEstimator:
         return not abs(encoder - ground) <= self.params.slip_tolerance * abs(encoder)
 
     def _read_sinkage(self, observation: NDArray) -> bool:
-        """Average in the sinkage readings where all of a side's are plausible; False if
-        any side's were dropped (that side keeps its average)."""
+        """Average in the sinkage readings where all of a side's are plausible, wheel by
+        wheel; False if any side's were dropped (that side keeps its averages)."""
         assert self._sinkage_index is not None
         good = True
         for k, indices in enumerate(self._sinkage_index):
@@ -308,14 +317,16 @@ class SMACEstimator:
             if not all(abs(d) <= MAX_SINKAGE for d in depths):  # NaN fails it too
                 good = False
                 continue
-            readings = self._sinkage_readings[k]
-            if any(abs(d - mean) > self.params.sinkage_jump
-                   for d, mean in zip(depths, self.sinkage[k], strict=True)):
-                readings.clear()
-            readings.append(depths)
-            n = len(readings)
-            self.sinkage[k] = (sum(r[0] for r in readings) / n, sum(r[1] for r in readings) / n,
-                               sum(r[2] for r in readings) / n)
+            p = self.params
+            averages = []
+            for depth, mean, readings in zip(depths, self.sinkage[k], self._sinkage_readings[k],
+                                             strict=True):
+                sigma = p.sinkage_std + p.sinkage_relative_std * abs(mean)
+                if abs(depth - mean) > p.sinkage_jump * sigma:
+                    readings.clear()
+                readings.append(depth)
+                averages.append(sum(readings) / len(readings))
+            self.sinkage[k] = (averages[0], averages[1], averages[2])
         return good
 
     def reset(self, observation: NDArray, body_x: float, body_z: float) -> None:
@@ -356,7 +367,8 @@ class SMACEstimator:
             self._distances = [deque(maxlen=max(1, p.slip_window)) for _ in SIDES]
         self.sinkage = [(0.0, 0.0, 0.0)] * len(SIDES)
         if self._sinkage_index is not None:
-            self._sinkage_readings = [deque(maxlen=max(1, p.sinkage_smoothing)) for _ in SIDES]
+            self._sinkage_readings = [[deque(maxlen=max(1, p.sinkage_smoothing))
+                                       for _ in range(3)] for _ in SIDES]
             if not self._read_sinkage(observation):
                 self.dropped += ("sinkage",)
             for k, side in enumerate(SIDES):  # the map is the surface: raise it by the sinkage
@@ -364,7 +376,8 @@ class SMACEstimator:
                 self.profiles[side] = TerrainProfile(profile.x0, profile.z + self.sinkage[k][1],
                                                      p.cell)
         if self._ground_speed is not None:  # the height its scale is calibrated at
-            self._sensor_height0 = [self._sensor_height(k, 0.0) for k in range(len(SIDES))]
+            self._sensor_height0 = self._sensor_height(0.0)
+        self._had_attitude = attitude is not None
         self._smoothers = {side: LocalLineFit(p.smoothing) for side in SIDES}
 
     def _roll(self, k: int, encoder: float, carrier: float, carrier_before: float
@@ -401,10 +414,14 @@ class SMACEstimator:
         else:  # the suspension as last seen: the tick is a motion prediction only
             carrier = self._carrier
         middle_before = self._middle
-        if self._ground_speed is not None and attitude:
-            self._middle = self._middle_from_body(*attitude)
         if self._sinkage_index is not None and not self._read_sinkage(observation):
             dropped += ("sinkage",)
+        speed = None
+        if self._ground_speed is not None and attitude:
+            self._middle = self._middle_from_body(*attitude)
+            pitch = attitude[0] - self._zero_pitch
+            # Δr spans one tick only after a tick whose attitude was read
+            speed = self._ground_speed_reading(observation, pitch) if self._had_attitude else None
         for k, side in enumerate(SIDES):
             rolled = self._roll(k, float(observation[self._middle_encoder[k]]), carrier[k],
                                 self._carrier[k])
@@ -416,8 +433,8 @@ class SMACEstimator:
                 self._rolled[k] = rolled
             slope = self.profiles[side].slope(self.position(side))
             rolled_dx = rolled / math.sqrt(1.0 + slope * slope)
-            measured = None if self._ground_speed is None else self._ground_distance(
-                observation, k, slope, attitude, middle_before[k])
+            measured = None if speed is None else self._ground_distance(
+                speed, k, slope, pitch, middle_before[k])
             if measured is None:
                 if self._ground_speed is not None:
                     dropped += (f"ground_speed_{side}",)
@@ -435,6 +452,7 @@ class SMACEstimator:
                 rear = (rear[0], rear[1] + sunk_rear - sunk_middle)
             self._correct(side, front, rear)
         self._carrier = carrier
+        self._had_attitude = attitude is not None
         self.dropped = dropped
 
     def _predict(self, side: str, distance: float, measured: bool) -> None:

@@ -24,12 +24,16 @@ Each control tick, per side:
 The estimate the controller reads is the posterior mean: the weighted mean
 position and the weighted mean profile.  Pure numpy on (particles × cells)
 arrays, the same cost with or without numba.  Its random draws come from a
-generator seeded at each reset (``seed``), so an episode is reproducible.
+generator seeded at each reset from ``seed`` and the episode's first reading, so
+an episode is reproducible.  Of `SMACParams`, the slip plateau's sigmoid edge
+(``slip_edge``: the draws are uniform on the plateau) and ``front_term`` are not
+used.
 """
 
 from __future__ import annotations
 
 import math
+import zlib
 from collections.abc import Sequence
 
 import numpy as np
@@ -133,7 +137,7 @@ class ParticleProfiles:
         self.z[rows, last] = np.where(back & (x > end_x - self.step), z, end_z)
         new_n = np.where(back, n, ((x - self.x0) / self.step).astype(np.int64) + 1)
         grown = int((new_n - n).max())
-        if new_n.max() + 2 > self.z.shape[1]:
+        while int(n.max()) + grown + 2 > self.z.shape[1]:  # every row is written to n + grown
             self.z = np.concatenate([self.z, np.empty_like(self.z)], axis=1)
         if grown > 0:
             run = np.where(back, 1.0, x - end_x)
@@ -244,7 +248,8 @@ class JointEstimator(SMACEstimator):
         """As `SMACEstimator.reset`; every particle starts on the flat start profile."""
         self._positions = {}
         super().reset(observation, body_x, body_z)
-        rng = np.random.default_rng(self.seed)
+        # the draws differ from episode to episode, and repeat for the same first reading
+        rng = np.random.default_rng([self.seed, zlib.crc32(np.asarray(observation).tobytes())])
         for side in SIDES:
             self.particles[side] = ParticleProfiles(
                 self.profiles[side], self.localizers[side].map, self.particle_count,

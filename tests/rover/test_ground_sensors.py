@@ -42,10 +42,11 @@ def test_exact_readings_are_the_truth():
     sinkage = observations[1:, slices["sinkage"]]
     np.testing.assert_allclose(sinkage, [info["sinkage"] for info in infos], atol=1e-7)
     assert sinkage.mean() > 0.005  # the wheels are in the sand
-    # on the flat the mount point moves with the body: the distance it reads is the body's
+    # on the flat the mount point moves with the body: the distance it reads is the body's,
+    # scaled by the lens's h0/h (the body rides a little lower driving than at the start)
     travelled = infos[-1]["base_position"][0] - infos[0]["base_position"][0]
     read = observations[2:, slices["ground_speed"]][:, 0].sum() / 20
-    assert travelled > 0.3 and abs(read - travelled) < 0.01 * travelled
+    assert travelled > 0.3 and travelled < read < 1.03 * travelled
     assert (observations[:, slices["ground_speed_quality"]] == 1).all()
 
 

@@ -5,7 +5,7 @@ import pytest
 
 from smac_gym.policies import SMACPolicy, make_policy
 from smac_gym.rover.geometry import WHEEL_ORDER
-from smac_gym.smac.estimator import LocalLineFit
+from smac_gym.smac.estimator import LocalLineFit, SMACEstimator
 from smac_gym.smac.joint import ParticleProfiles
 from smac_gym.smac.terrain_profile import TerrainProfile
 
@@ -22,22 +22,24 @@ def test_a_sensor_the_env_lacks_and_an_unknown_estimator_are_refused(make_env):
         SMACPolicy(env, estimator="kalman")
 
 
-def test_one_particle_lays_the_profile_the_grid_estimator_lays():
-    start = TerrainProfile.flat(-0.5, 0.2, 0.1, 0.005)
-    single = TerrainProfile.flat(-0.5, 0.2, 0.1, 0.005)
-    cloud = ParticleProfiles(start, 0.0, 1, smoothing=1, rng=np.random.default_rng(0))
+def test_each_particle_lays_the_profile_the_grid_estimator_lays():
+    singles = [TerrainProfile.flat(-0.5, 0.2, 0.1, 0.005) for _ in range(2)]
+    cloud = ParticleProfiles(singles[0], 0.0, 2, smoothing=1, rng=np.random.default_rng(0))
     rng = np.random.default_rng(1)
-    x = 0.2
-    for _ in range(200):  # forward, back, in place, a jump of several cells
-        x += rng.choice([0.004, 0.0, -0.003, 0.017, 0.0021])
+    x = np.array([0.2, 0.2])
+    for _ in range(700):  # forward, back, in place, jumps of several cells; apart, past the
+        x = x + rng.choice([0.004, 0.0, -0.003, 0.017, 0.0021], size=2) * [1.0, 2.0]  # buffer
         z = 0.1 + 0.05 * np.sin(8 * x)
-        single.add(x, z)
-        cloud.add(np.array([x]), np.array([z]))
-    assert cloud.n[0] == len(single.z)
-    np.testing.assert_allclose(cloud.z[0, : cloud.n[0]], single.z, atol=1e-12)
-    for probe in (-0.3, 0.25, single.end - 0.0012):
-        assert cloud.heights(np.array([probe]))[0] == pytest.approx(single.height(probe),
-                                                                    abs=1e-12)
+        for single, xi, zi in zip(singles, x, z, strict=True):
+            single.add(xi, zi)
+        cloud.add(x, z)
+    assert cloud.z.shape[1] > 1024  # the buffer grew
+    for i, single in enumerate(singles):
+        assert cloud.n[i] == len(single.z)
+        np.testing.assert_allclose(cloud.z[i, : cloud.n[i]], single.z, atol=1e-12)
+        for probe in (-0.3, 0.25, single.end - 0.0012):
+            assert cloud.heights(np.full(2, probe))[i] == pytest.approx(single.height(probe),
+                                                                        abs=1e-12)
 
 
 def test_the_particles_smooth_their_points_as_the_grid_estimators_line_fit():
@@ -88,6 +90,34 @@ def drive(env, policy, ticks, seed=0):
     return np.array(errors)
 
 
+def test_the_ground_speed_gives_the_middle_wheels_displacement_on_a_hill(make_env, monkeypatch):
+    env = make_env(terrain="hill", extra_sensors=("ground_speed",), sensor_noise=0.0)
+    policy = SMACPolicy(env, sensors=("ground_speed",), slip_tolerance=0.0)  # always the sensor
+    read = []
+    ground_distance = SMACEstimator._ground_distance
+
+    def spy(self, speed, k, *args):
+        distance = ground_distance(self, speed, k, *args)
+        if k == 0:
+            read[-1] = distance
+        return distance
+
+    monkeypatch.setattr(SMACEstimator, "_ground_distance", spy)
+    obs, info = env.reset(seed=0)
+    x = [info["wheel_centres"][MIDDLE_LEFT, 0]]
+    action, _ = policy.predict(obs, episode_start=True)
+    for _ in range(250):  # over the hill's both slopes
+        obs, *_, info = env.step(action)
+        x.append(info["wheel_centres"][MIDDLE_LEFT, 0])
+        read.append(np.nan)
+        action, _ = policy.predict(obs)
+    read, true = np.array(read, dtype=float), np.diff(x)
+    assert np.isfinite(read).all()  # noise-free: every tick tracked
+    # Δx = (v·Δt + e·Δr) / (cos θ − s·sin θ); with the slope's sign wrong: 1.2 % and 0.24 mm
+    assert abs(read.sum() - true.sum()) < 0.008 * true.sum()
+    assert np.sqrt(np.mean((read - true) ** 2)) < 0.00016
+
+
 @pytest.mark.integration  # two sand traverses
 def test_on_slack_sand_the_ground_speed_sensor_stops_the_encoders_drift(make_env):
     env = make_env(terrain="stones", friction="sand_slack",
@@ -123,5 +153,5 @@ def test_the_joint_estimator_drops_impossible_readings(make_env):
         action, _ = policy.predict(read)
         assert np.isfinite(action).all()
         assert np.isfinite(policy.position_estimate("left"))
-    grid, belief = policy.belief("left")
-    assert belief.sum() == pytest.approx(1.0) and len(grid) == len(belief)
+    grid, belief = policy.belief("left")  # the particles binned: centred on the estimate
+    assert float(grid @ belief) == pytest.approx(policy.position_estimate("left"), abs=0.003)

@@ -218,8 +218,9 @@ class JointEstimator(SMACEstimator):
 
     ``profiles`` holds each side's posterior-mean profile and `position` the
     posterior-mean position, refreshed every tick; ``localizers`` is not used.
-    Args as `SMACEstimator`, plus ``particles`` (per side) and ``seed`` (of the
-    draws, re-seeded at each reset).
+    Args as `SMACEstimator` (repeated, typed, rather than passed through), plus
+    ``particles`` (per side) and ``seed`` (with the episode's first reading, it seeds
+    the draws at each reset).
     """
 
     def __init__(

@@ -246,18 +246,21 @@ class SMACEstimator:
             return None  # NaN fails the comparison too
         return pitch, angles
 
+    def _calibrated(self, pitch: float, angles: list[float]) -> tuple[float, list[float]]:
+        """Pitch and suspension angles as read, less their readings on the flat start, rad."""
+        return pitch - self._zero_pitch, [a - zero for a, zero in zip(angles, self._zero_angles,
+                                                                      strict=True)]
+
     def _measure(self, pitch: float, angles: list[float]
                  ) -> tuple[dict[str, tuple[Vec2, Vec2]], list[float]]:
-        """Δf, Δb per side, and the pitch of each middle wheel's carrier link (rad)."""
-        pitch -= self._zero_pitch
-        angles = [a - zero for a, zero in zip(angles, self._zero_angles, strict=True)]
+        """Δf, Δb per side, and the pitch of each middle wheel's carrier link (rad), from
+        calibrated readings."""
         carrier = [self.kinematics.carrier_pitch(pitch, angles, side, "middle") for side in SIDES]
         return self.kinematics.offsets(pitch, angles), carrier
 
     def _middle_from_body(self, pitch: float, angles: list[float]) -> list[Vec2]:
-        """Each middle wheel centre relative to the body origin, world-aligned (x, z), m."""
-        pitch -= self._zero_pitch
-        angles = [a - zero for a, zero in zip(angles, self._zero_angles, strict=True)]
+        """Each middle wheel centre relative to the body origin, world-aligned (x, z), m,
+        from calibrated readings."""
         return [self.kinematics.wheel_centre(pitch, angles, side, "middle") for side in SIDES]
 
     def _ground_speed_reading(self, observation: NDArray, pitch: float) -> float | None:
@@ -310,14 +313,13 @@ class SMACEstimator:
         """Average in the sinkage readings where all of a side's are plausible, wheel by
         wheel; False if any side's were dropped (that side keeps its averages)."""
         assert self._sinkage_index is not None
+        p = self.params
         good = True
         for k, indices in enumerate(self._sinkage_index):
-            front, middle, rear = (float(observation[i]) for i in indices)
-            depths = (front, middle, rear)
+            depths = [float(observation[i]) for i in indices]
             if not all(abs(d) <= MAX_SINKAGE for d in depths):  # NaN fails it too
                 good = False
                 continue
-            p = self.params
             averages = []
             for depth, mean, readings in zip(depths, self.sinkage[k], self._sinkage_readings[k],
                                              strict=True):
@@ -361,9 +363,10 @@ class SMACEstimator:
                 x_middle, cell=p.cell, window=p.window, sigma_motion=p.sigma_motion,
                 sigma_motion_rel=p.sigma_motion_rel, p_slip=p.p_slip, slip_edge=p.slip_edge,
                 grid_origin=profile.x0)
-        self.offsets, self._carrier = self._measure(*(attitude or (0.0, zeros)))
+        calibrated = self._calibrated(*(attitude or (0.0, zeros)))
+        self.offsets, self._carrier = self._measure(*calibrated)
         if self._ground_speed is not None:
-            self._middle = self._middle_from_body(*(attitude or (0.0, zeros)))
+            self._middle = self._middle_from_body(*calibrated)
             self._distances = [deque(maxlen=max(1, p.slip_window)) for _ in SIDES]
         self.sinkage = [(0.0, 0.0, 0.0)] * len(SIDES)
         if self._sinkage_index is not None:
@@ -409,17 +412,18 @@ class SMACEstimator:
         """One tick of both sides: predict, update, extend the profile (bad readings dropped)."""
         attitude = self._attitude(observation)
         dropped: tuple[str, ...] = () if attitude else ("attitude",)
-        if attitude:
-            self.offsets, carrier = self._measure(*attitude)
+        calibrated = self._calibrated(*attitude) if attitude else None
+        if calibrated:
+            self.offsets, carrier = self._measure(*calibrated)
         else:  # the suspension as last seen: the tick is a motion prediction only
             carrier = self._carrier
         middle_before = self._middle
         if self._sinkage_index is not None and not self._read_sinkage(observation):
             dropped += ("sinkage",)
         speed = None
-        if self._ground_speed is not None and attitude:
-            self._middle = self._middle_from_body(*attitude)
-            pitch = attitude[0] - self._zero_pitch
+        if self._ground_speed is not None and calibrated:
+            self._middle = self._middle_from_body(*calibrated)
+            pitch = calibrated[0]
             # Δr spans one tick only after a tick whose attitude was read
             speed = self._ground_speed_reading(observation, pitch) if self._had_attitude else None
         for k, side in enumerate(SIDES):

@@ -26,11 +26,13 @@ ratios, machines are noisy):
   ≤ 50 µs), ``contact_angle_control_us`` the rest of `ContactAnglePolicy`'s
   tick (its controller); ``crab_contact_angle_update_us`` the same update on
   the CRAB, whose rolling rear bogie needs 3-D kinematics (target ≤ 50 µs);
-  ``contact_angle_over_smac_update`` (and ``crab_…``) the update over SMAC's, the
-  same run's ratio (the machine's speed cancels; target ≤ 0.25);
-  ``contact_angle_python_update_us`` the same update run as Python (what runs
-  without numba) on the same readings, and its ratios over SMAC's,
-  ``contact_angle_python_over_smac_update`` and ``crab_…`` (target ≤ 0.25);
+  ``contact_angle_over_smac_update`` (and ``crab_…``) the update over SMAC's
+  (target ≤ 0.25), SMAC's estimator updated on the same ticks
+  (``paired_smac_update_us``, ``crab_paired_smac_update_us``): paired tick by
+  tick, the machine's speed cancels in the ratio; ``contact_angle_python_update_us``
+  (and ``crab_…``) the same update run as Python (what runs without numba) on the
+  same readings, and its ratios over SMAC's, ``contact_angle_python_over_smac_update``
+  and ``crab_…`` (target ≤ 0.25);
 * ``sand_env_steps_per_s``, ``sand_over_rigid_env_step`` and
   ``sand_real_time_factor``: ``env.step`` on the ``hill`` course on sand (the
   soil model at every physics step), blocks alternating with the same step on
@@ -74,7 +76,6 @@ from smac_gym.rover.ground import Ground
 from smac_gym.rover.sim import SIM_HZ, RoverSim
 from smac_gym.rover.terrain import COURSE_X, RESOLUTION, Terrain
 from smac_gym.rover.world import TRACK_COLUMN_SPACING, TRACK_COLUMNS
-from smac_gym.traction import estimator as traction_estimator
 from smac_gym.traction.estimator import ContactAngleEstimator
 
 
@@ -162,45 +163,51 @@ def _time_smac(env: gym.Env, episodes: int = 3, estimator: str = "grid") -> tupl
     return 1e6 * statistics.median(updates), 1e6 * statistics.median(controls)
 
 
-def _time_contact_angles(env_id: str, episodes: int = 3) -> tuple[float, float, float]:
-    """Median µs of the contact-angle estimator's update, of the rest of
-    `ContactAnglePolicy.predict` (its controller), and of the same update run as
-    Python (``_update.py_func``, what runs without numba) on the same readings by a
-    second estimator, timed inside traverses of the step."""
+def _time_contact_angles(env_id: str, episodes: int = 3) -> dict[str, float]:
+    """Median µs, timed inside traverses of the step: ``update``, the contact-angle
+    estimator's update; ``control``, the rest of `ContactAnglePolicy.predict` (its
+    controller); ``python``, the same update run as Python (what runs without numba) on
+    the same readings by a second estimator; ``smac``, SMAC's estimator update on the same
+    ticks' observations (a third estimator, after the policy's tick), the reference the
+    ratios are taken against: paired tick by tick, the machine's speed cancels in them
+    even where it changes within a run."""
     env = gym.make(env_id, terrain="step")
     policy = ContactAnglePolicy(env)
+    smac = SMACPolicy(env)
     estimator = policy.estimator
-    shadow = ContactAngleEstimator(estimator.geometry, estimator.dt, estimator.max_motor_speed)
+    shadow = ContactAngleEstimator(estimator.geometry, estimator.dt, estimator.max_motor_speed,
+                                   compiled=False)
     estimator_update = estimator.update
-    updates, predicts, pythons = [], [], []
+    updates, predicts, pythons, smacs = [], [], [], []
 
     def timed_update(*args: Any) -> Any:
         start = time.perf_counter()
         estimate = estimator_update(*args)
         updates.append(time.perf_counter() - start)
-        compiled = traction_estimator._update
-        traction_estimator._update = compiled.py_func  # what `update` calls, for this call
-        try:
-            start = time.perf_counter()
-            shadow.update(*args)
-            pythons.append(time.perf_counter() - start)
-        finally:
-            traction_estimator._update = compiled
+        start = time.perf_counter()
+        shadow.update(*args)
+        pythons.append(time.perf_counter() - start)
         return estimate
 
     estimator.update = timed_update  # type: ignore[method-assign]
     for seed in range(episodes):
         observation, _ = env.reset(seed=seed)
+        smac.reset(observation)
         while True:
             start = time.perf_counter()
             action, _ = policy.predict(observation)
-            predicts.append(time.perf_counter() - start)
+            middle = time.perf_counter()
+            smac.estimator.update(observation)
+            predicts.append(middle - start)
+            smacs.append(time.perf_counter() - middle)
             observation, _, terminated, truncated, _ = env.step(action)
             if terminated or truncated:
                 break
     env.close()
     update, python = statistics.median(updates), statistics.median(pythons)
-    return 1e6 * update, 1e6 * (statistics.median(predicts) - update - python), 1e6 * python
+    return {"update": 1e6 * update, "python": 1e6 * python,
+            "control": 1e6 * (statistics.median(predicts) - update - python),
+            "smac": 1e6 * statistics.median(smacs)}
 
 
 def run(blocks: int = 2000, resets: int = 200, traverses: int = 3) -> dict[str, Any]:
@@ -212,10 +219,8 @@ def run(blocks: int = 2000, resets: int = 200, traverses: int = 3) -> dict[str, 
     env_step, physics_step = _time_steps(env, blocks)
     smac_update, smac_control = _time_smac(env, traverses)
     joint_update, _ = _time_smac(env, traverses, estimator="joint")
-    contact_update, contact_control, python_update = _time_contact_angles(
-        "smac_gym/RockerBogie-v0", traverses)
-    crab_contact_update, _, crab_python_update = _time_contact_angles("smac_gym/Crab-v0",
-                                                                      traverses)
+    contact = _time_contact_angles("smac_gym/RockerBogie-v0", traverses)
+    crab = _time_contact_angles("smac_gym/Crab-v0", traverses)
     # on the hill, which the rover crosses on both grounds (on sand the step is a
     # rigid ledge it stays stuck at)
     rigid = gym.make("smac_gym/RockerBogie-v0", terrain="hill")
@@ -237,14 +242,17 @@ def run(blocks: int = 2000, resets: int = 200, traverses: int = 3) -> dict[str, 
         "joint_update_us": round(joint_update, 1),
         "joint_share_of_env_step": round(joint_update * 1e-6 / env_step, 4),
         "smac_control_us": round(smac_control, 1),
-        "contact_angle_update_us": round(contact_update, 1),
-        "contact_angle_control_us": round(contact_control, 1),
-        "crab_contact_angle_update_us": round(crab_contact_update, 1),
-        "contact_angle_over_smac_update": round(contact_update / smac_update, 3),
-        "crab_contact_angle_over_smac_update": round(crab_contact_update / smac_update, 3),
-        "contact_angle_python_update_us": round(python_update, 1),
-        "contact_angle_python_over_smac_update": round(python_update / smac_update, 3),
-        "crab_contact_angle_python_over_smac_update": round(crab_python_update / smac_update, 3),
+        "contact_angle_update_us": round(contact["update"], 1),
+        "contact_angle_control_us": round(contact["control"], 1),
+        "crab_contact_angle_update_us": round(crab["update"], 1),
+        "contact_angle_over_smac_update": round(contact["update"] / contact["smac"], 3),
+        "crab_contact_angle_over_smac_update": round(crab["update"] / crab["smac"], 3),
+        "contact_angle_python_update_us": round(contact["python"], 1),
+        "crab_contact_angle_python_update_us": round(crab["python"], 1),
+        "contact_angle_python_over_smac_update": round(contact["python"] / contact["smac"], 3),
+        "crab_contact_angle_python_over_smac_update": round(crab["python"] / crab["smac"], 3),
+        "paired_smac_update_us": round(contact["smac"], 1),
+        "crab_paired_smac_update_us": round(crab["smac"], 1),
         "sand_env_steps_per_s": round(1.0 / sand_step, 1),
         "sand_over_rigid_env_step": round(sand_step / rigid_step, 3),
         "sand_real_time_factor": round(rover.dt / sand_step, 2),

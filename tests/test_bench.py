@@ -20,13 +20,17 @@ def test_bench_prints_one_json_object_last_and_writes_its_run_folder(capsys, tmp
                 "reset_ms", "reset_new_terrain_ms", "smac_update_us", "smac_share_of_env_step",
                 "contact_angle_update_us", "crab_contact_angle_update_us",
                 "contact_angle_over_smac_update", "contact_angle_python_update_us",
-                "contact_angle_python_over_smac_update"):
+                "contact_angle_python_over_smac_update", "paired_smac_update_us",
+                "crab_paired_smac_update_us"):
         assert figures[key] > 0, key
     assert figures["substeps"] == 24  # 480 Hz physics under 20 Hz control
-    assert figures["contact_angle_over_smac_update"] == pytest.approx(
-        figures["contact_angle_update_us"] / figures["smac_update_us"], abs=2e-3)
-    assert figures["contact_angle_python_over_smac_update"] == pytest.approx(
-        figures["contact_angle_python_update_us"] / figures["smac_update_us"], abs=2e-3)
+    # the ratios are over SMAC's update on the same ticks
+    for rover in ("", "crab_"):
+        smac = figures[f"{rover}paired_smac_update_us"]
+        assert figures[f"{rover}contact_angle_over_smac_update"] == pytest.approx(
+            figures[f"{rover}contact_angle_update_us"] / smac, rel=1e-2)
+        assert figures[f"{rover}contact_angle_python_over_smac_update"] == pytest.approx(
+            figures[f"{rover}contact_angle_python_update_us"] / smac, rel=1e-2)
 
 
 def test_missed_targets_are_named():

@@ -14,18 +14,18 @@ suspension it cannot describe adds its own class with the members of
 `SuspensionKinematics`.
 
 SMAC (`smac_gym.smac`) and the contact-angle estimator (`smac_gym.traction`) both
-read the suspension through this module.  `rotate`, `centre_3d`, `centre_rates`
-and `_chain_pitch` are plain Python that numba can also compile: the
+read the suspension through this module.  `rotate`, `_centre_3d` and `centre_rates`
+are plain Python that numba can also compile: the
 contact-angle estimator's update compiles them with it where numba is installed
 (`smac_gym.rover.jit`).
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import NamedTuple, Protocol
+from math import cos, sin
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -74,7 +74,7 @@ class SuspensionKinematics(Protocol):
 
 def rotate(x: float, z: float, angle: float) -> Vec2:
     """Rotate the planar vector (x, z) about +y by ``angle`` (rad; positive tips +x down)."""
-    c, s = math.cos(angle), math.sin(angle)
+    c, s = cos(angle), sin(angle)
     return x * c + z * s, -x * s + z * c
 
 
@@ -82,9 +82,10 @@ class RatePlan(NamedTuple):
     """One side's kinematics as arrays, for `centre_rates` (compiled, it takes no objects).
 
     Attributes:
-        nodes: (n, 5) the side's planar chains as one tree, the links the wheels share
-            (rocker, bogie) once, parents first; per node: parent node or -1, joint origin
-            x and z (m), joint index or -1, axis sign.
+        nodes: (n, 3) the side's planar chains as one tree, the links the wheels share
+            (rocker, bogie) once, parents first; per node: joint origin x and z (m), axis
+            sign.
+        tree: (n, 2) per node: its parent node or -1, its joint's index or -1.
         ends: (3,) each wheel's (front, middle, rear) last node; -1 for a wheel below a
             joint about ±x.
         chains: (3, m, 6) the 3-D chains of the wheels below a joint about ±x (the rows
@@ -92,102 +93,117 @@ class RatePlan(NamedTuple):
     """
 
     nodes: NDArray[np.float64]
+    tree: NDArray[np.int64]
     ends: NDArray[np.int64]
     chains: NDArray[np.float64]
+
+    def plain(self) -> tuple[list[Any], list[Any], list[int], list[Any]]:
+        """The same as nested lists of floats and ints: what `centre_rates` reads fastest as
+        Python, where indexing an array costs several times a list's."""
+        return self.nodes.tolist(), self.tree.tolist(), self.ends.tolist(), self.chains.tolist()
 
 
 def centre_3d(pitch: float, angles: Sequence[float], chain: Sequence[Sequence[float]]) -> Vec2:
     """World-aligned (x, z) of a wheel centre (m) at the end of a chain of joints about ±x
-    and ±y: `RoverGeometry.wheel_position` in plain floats (the rotation's rows a, b, c),
-    then turned by the ``pitch`` (rad).
+    and ±y, for body ``pitch`` (rad) and suspension ``angles`` (rad); see `_centre_3d`."""
+    x, z, _ = _centre_3d(pitch, angles, chain)
+    return x, z
+
+
+def _centre_3d(pitch: float, angles: Any, chain: Any) -> tuple[float, float, float]:
+    """`centre_3d`, and the pitch of the link the wheel turns on (rad): the rows x and z
+    of `RoverGeometry.wheel_position` in plain floats (the rotation's rows a and c; the
+    lateral row changes neither), turned by the ``pitch``, and β + Σ q over the joints
+    about ±y (a roll about x leaves the pitch unchanged, to first order).
 
     ``chain``'s rows: joint origin x, y, z (m), joint index or -1, about x (true) or y,
     axis sign.  Plain Python for `PlanarKinematics.wheel_centre`, compiled with the
     contact-angle estimator's update.
     """
-    x = y = z = 0.0
-    a0, a1, a2, b0, b1, b2, c0, c1, c2 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
+    x = z = 0.0
+    a0, a1, a2, c0, c1, c2 = 1.0, 0.0, 0.0, 0.0, 0.0, 1.0
+    carrier = pitch
     for link in chain:
         ox, oy, oz, joint, about_x, sign = link
         x += a0 * ox + a1 * oy + a2 * oz
-        y += b0 * ox + b1 * oy + b2 * oz
         z += c0 * ox + c1 * oy + c2 * oz
         index = int(joint)
         if index >= 0:
             q = sign * angles[index]
-            cq, sq = math.cos(q), math.sin(q)
+            cq, sq = cos(q), sin(q)
             if about_x:  # R·Rx(q): columns 1 and 2 turn
                 a1, a2 = a1 * cq + a2 * sq, a2 * cq - a1 * sq
-                b1, b2 = b1 * cq + b2 * sq, b2 * cq - b1 * sq
                 c1, c2 = c1 * cq + c2 * sq, c2 * cq - c1 * sq
             else:  # R·Ry(q): columns 0 and 2 turn
                 a0, a2 = a0 * cq - a2 * sq, a0 * sq + a2 * cq
-                b0, b2 = b0 * cq - b2 * sq, b0 * sq + b2 * cq
                 c0, c2 = c0 * cq - c2 * sq, c0 * sq + c2 * cq
-    return rotate(x, z, pitch)
+                carrier += q
+    c, s = cos(pitch), sin(pitch)  # `rotate`, written out
+    return x * c + z * s, -x * s + z * c, carrier
 
 
-def centre_rates(nodes: NDArray[np.float64], ends: NDArray[np.int64], chains: NDArray[np.float64],
-                 pitch: float, pitch_rate: float, angles: NDArray[np.float64],
-                 angle_rates: NDArray[np.float64], out: NDArray[np.float64]) -> None:
-    """Fill ``out`` (3, 3): per wheel of a side (front, middle, rear), the rate of change of
-    its centre (m/s, x and z) and of the pitch of the link it turns on (rad/s).
+def centre_rates(nodes: Any, tree: Any, ends: Any, chains: Any, pitch: float, pitch_rate: float,
+                 angles: Any, angle_rates: Any) -> list[tuple[float, float, float]]:
+    """Per wheel of a side (front, middle, rear): the rate of change of its centre (m/s,
+    x and z) and of the pitch of the link it turns on (rad/s).
 
     For a planar chain, analytically: each origin rotated by its accumulated angle a
     turns at ȧ, d/dt rotate(o, a) = ȧ·(z', −x') for the rotated (x', z'); the links
     the wheels share are computed once.  A wheel below a joint about ±x, by a central
-    difference of `centre_3d`.  Compiled with the contact-angle estimator's update
-    (its hot path); plain Python for `PlanarKinematics.side_centre_rates`.
+    difference of `_centre_3d`.  Compiled with the contact-angle estimator's update
+    (its hot path), which hands it arrays; as Python it runs several times faster on
+    plain lists (`RatePlan.plain`), which it takes as well: it only indexes and
+    unpacks its inputs.
 
     Args:
-        nodes, ends, chains: the side's `RatePlan`.
+        nodes, tree, ends, chains: the side's `RatePlan` (arrays, or its `plain` lists).
         pitch: body pitch, rad (positive nose down).
         pitch_rate: its rate, rad/s.
         angles: suspension angles, rad, in ``geometry.suspension_joints`` order.
         angle_rates: their rates, rad/s.
-        out: (3, 3), written.
+
+    Returns:
+        (3,) tuples (vx, vz, carrier pitch rate), front, middle, rear.
     """
-    states = np.empty((len(nodes), 4))  # per node: vx, vz, angle, rate
+    states = [(0.0, 0.0, 0.0, 0.0)] * len(nodes)  # per node: vx, vz, angle, rate
     for k in range(len(nodes)):
-        parent, ox, oz, joint, sign = nodes[k]
+        ox, oz, sign = nodes[k]
+        parent, joint = tree[k]
         if parent < 0:
             vx = vz = 0.0
             angle, rate = pitch, pitch_rate
         else:
-            vx, vz, angle, rate = states[int(parent)]
-        c, s = math.cos(angle), math.sin(angle)  # `rotate`, written out
+            vx, vz, angle, rate = states[parent]
+        c, s = cos(angle), sin(angle)  # `rotate`, written out
         vx += rate * (-ox * s + oz * c)
         vz -= rate * (ox * c + oz * s)
         if joint >= 0:
-            angle += sign * angles[int(joint)]
-            rate += sign * angle_rates[int(joint)]
-        states[k, 0], states[k, 1], states[k, 2], states[k, 3] = vx, vz, angle, rate
+            angle += sign * angles[joint]
+            rate += sign * angle_rates[joint]
+        states[k] = (vx, vz, angle, rate)
+    out = [(0.0, 0.0, 0.0)] * 3
+    h = 1e-4  # the central difference's time step, s
+    pitch_ahead, pitch_behind = pitch + h * pitch_rate, pitch - h * pitch_rate
     for wheel in range(3):
         end = ends[wheel]
         if end >= 0:
-            out[wheel, 0], out[wheel, 1], out[wheel, 2] = (states[end, 0], states[end, 1],
-                                                           states[end, 3])
+            vx, vz, _, rate = states[end]
+            out[wheel] = (vx, vz, rate)
             continue
-        # below a joint about ±x: a central difference
+        # below a joint about ±x: a central difference, the chain's joints a time step
+        # ahead and behind (the others are not read)
         chain = chains[wheel]
-        h = 1e-4
-        ahead, behind = angles + h * angle_rates, angles - h * angle_rates
-        pitch_ahead, pitch_behind = pitch + h * pitch_rate, pitch - h * pitch_rate
-        xa, za = centre_3d(pitch_ahead, ahead, chain)
-        xb, zb = centre_3d(pitch_behind, behind, chain)
-        turn = _chain_pitch(pitch_ahead, ahead, chain) - _chain_pitch(pitch_behind, behind, chain)
-        out[wheel, 0], out[wheel, 1], out[wheel, 2] = ((xa - xb) / (2 * h), (za - zb) / (2 * h),
-                                                       turn / (2 * h))
-
-
-def _chain_pitch(pitch: float, angles: NDArray[np.float64], chain: NDArray[np.float64]) -> float:
-    """`PlanarKinematics.carrier_pitch` from a `centre_3d` chain: β + Σ q over its joints
-    about ±y (a roll about x leaves the pitch unchanged, to first order)."""
-    for link in chain:
-        joint, about_x, sign = link[3], link[4], link[5]
-        if joint >= 0 and not about_x:
-            pitch += sign * angles[int(joint)]
-    return pitch
+        ahead, behind = list(angles), list(angles)
+        for link in chain:
+            joint = int(link[3])
+            if joint >= 0:
+                ahead[joint] = angles[joint] + h * angle_rates[joint]
+                behind[joint] = angles[joint] - h * angle_rates[joint]
+        xa, za, carrier_ahead = _centre_3d(pitch_ahead, ahead, chain)
+        xb, zb, carrier_behind = _centre_3d(pitch_behind, behind, chain)
+        out[wheel] = ((xa - xb) / (2 * h), (za - zb) / (2 * h),
+                      (carrier_ahead - carrier_behind) / (2 * h))
+    return out
 
 
 class PlanarKinematics:
@@ -244,7 +260,8 @@ class PlanarKinematics:
     def _rate_plan(self, side: str) -> RatePlan:
         """The side's planar chains as one tree, the links they share (rocker, bogie) once,
         and the 3-D chains of its wheels below a joint about ±x (`RatePlan`)."""
-        nodes: list[tuple[int, float, float, int, float]] = []
+        nodes: list[tuple[float, float, float]] = []
+        tree: list[tuple[int, int]] = []
         index: dict[tuple[tuple[float, float, int, float], ...], int] = {}
         ends = []
         chains = [self._rolling.get((side, position), []) for position in WHEEL_POSITIONS]
@@ -258,7 +275,9 @@ class PlanarKinematics:
                 prefix = tuple(chain[:depth + 1])
                 if prefix not in index:
                     index[prefix] = len(nodes)
-                    nodes.append((parent, *chain[depth]))
+                    ox, oz, joint, sign = chain[depth]
+                    nodes.append((ox, oz, sign))
+                    tree.append((parent, joint))
                 parent = index[prefix]
             ends.append(parent)
         padded = np.zeros((len(WHEEL_POSITIONS), max(map(len, chains)) or 1, 6))
@@ -266,7 +285,9 @@ class PlanarKinematics:
         for rows, chain_3d in zip(padded, chains, strict=True):
             if chain_3d:
                 rows[:len(chain_3d)] = chain_3d
-        return RatePlan(np.array(nodes, dtype=np.float64), np.array(ends, dtype=np.int64), padded)
+        return RatePlan(np.array(nodes, dtype=np.float64).reshape(-1, 3),
+                        np.array(tree, dtype=np.int64).reshape(-1, 2),
+                        np.array(ends, dtype=np.int64), padded)
 
     def wheel_centre(self, pitch: float, angles: Sequence[float], side: str, position: str) -> Vec2:
         """World-aligned (x, z) of a wheel centre relative to the body origin, m."""
@@ -295,10 +316,9 @@ class PlanarKinematics:
             angle_rates: their rates, rad/s.
             side: "left" or "right".
         """
-        out = np.empty((len(WHEEL_POSITIONS), 3))
-        centre_rates(*self.rate_plans[side], pitch, pitch_rate, np.asarray(angles, dtype=float),
-                     np.asarray(angle_rates, dtype=float), out)
-        return out
+        return np.array(centre_rates(*self.rate_plans[side].plain(), pitch, pitch_rate,
+                                     [float(a) for a in angles],
+                                     [float(r) for r in angle_rates]))
 
     def carrier_pitch(self, pitch: float, angles: Sequence[float], side: str, position: str
                       ) -> float:

@@ -50,19 +50,15 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from math import atan2, cos, isnan, sin, sqrt
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from smac_gym.rover.geometry import SIDES, WHEEL_ORDER, RoverGeometry, side_wheels
-from smac_gym.rover.jit import Compiled
-from smac_gym.rover.kinematics import (
-    PlanarKinematics,
-    _chain_pitch,
-    centre_3d,
-    centre_rates,
-    rotate,
-)
+from smac_gym.rover.jit import HAVE_NUMBA, Compiled
+from smac_gym.rover.kinematics import PlanarKinematics, _centre_3d, centre_rates
 from smac_gym.rover.sensors import MAX_JOINT_ANGLE, MAX_PITCH
 
 #: Below this mean rim speed of the wheels (m/s) the rover is at rest: its contact
@@ -110,36 +106,58 @@ class ContactAngleEstimator:
             grows with it.
         max_motor_speed: rad/s; a motor speed reading beyond it is a glitch and that wheel
             is left out of the tick.  None: `MAX_MOTOR_SPEED`.
+        compiled: run the update compiled by numba (true; numba must be installed) or as
+            Python (false).  None: compiled where numba is installed.  Both give the
+            same estimates to the bit.
+
+    Raises:
+        ValueError: ``dt`` is not a positive number, or ``compiled`` is asked for without
+            numba.
     """
 
     def __init__(self, geometry: RoverGeometry, dt: float,
-                 max_motor_speed: float | None = None) -> None:
+                 max_motor_speed: float | None = None, compiled: bool | None = None) -> None:
         if not dt > 0.0 or not math.isfinite(dt):
             raise ValueError(f"dt must be a positive number of seconds, got {dt!r}")
+        if compiled and not HAVE_NUMBA:
+            raise ValueError("compiled=True needs numba (pip install -e \".[fast]\")")
         self.geometry = geometry
         self.kinematics = PlanarKinematics(geometry)
         self.radius = geometry.wheel_radius
         self.dt = dt
         self.max_motor_speed = (MAX_MOTOR_SPEED if max_motor_speed is None
                                 else float(max_motor_speed))
+        #: Whether the update runs numba's machine code (else Python, on plain lists).
+        self.compiled = HAVE_NUMBA if compiled is None else bool(compiled)
         self._joints = (len(geometry.suspension_joints),)  # the angles' shape
         # both sides' `RatePlan`s stacked (the node trees padded to one length with nodes
-        # no wheel ends at), and each side's wheels in `WHEEL_ORDER`: arrays, for `_update`
+        # no wheel ends at): arrays for the compiled update, the same as nested lists for
+        # Python (`_update`, which takes `WHEEL_ORDER` to be the left side's wheels, then
+        # the right's)
+        assert [side_wheels(side) for side in SIDES] == [[0, 1, 2], [3, 4, 5]]
         plans = [self.kinematics.rate_plans[side] for side in SIDES]
         count = max(len(plan.nodes) for plan in plans)
-        spare = (-1.0, 0.0, 0.0, -1.0, 0.0)  # a node on the body, no joint: unused
-        self._nodes = np.stack([np.vstack([plan.nodes] + [spare] * (count - len(plan.nodes)))
-                                for plan in plans])
-        self._ends = np.stack([plan.ends for plan in plans])
-        self._chains = np.stack([plan.chains for plan in plans])
-        self._wheels = np.array([side_wheels(side) for side in SIDES])
+        spare = [0.0, 0.0, 0.0], [-1, -1]  # a node on the body, no joint: unused
+        self._plan: tuple[Any, Any, Any, Any] = (
+            np.stack([np.vstack([plan.nodes] + [spare[0]] * (count - len(plan.nodes)))
+                      for plan in plans]),
+            np.stack([np.vstack([plan.tree] + [spare[1]] * (count - len(plan.tree)))
+                      for plan in plans]),
+            np.stack([plan.ends for plan in plans]),
+            np.stack([plan.chains for plan in plans]))
+        if not self.compiled:
+            self._plan = tuple(part.tolist() for part in self._plan)  # type: ignore[assignment]
+        self._run = _update if self.compiled else _update.py_func
         self.reset()
 
     def reset(self) -> None:
         """Forget the estimate: level ground, the body at rest."""
         self.contact_angles = np.zeros(len(WHEEL_ORDER))
         """(6,) rad, in `WHEEL_ORDER`: the latest estimate."""
-        self._state = np.full(STATE_SIZE, np.nan)
+        self._state: Any = np.full(STATE_SIZE, np.nan)
+        if not self.compiled:  # Python's update reads and writes lists
+            self._state = self._state.tolist()
+            self._estimate = self.contact_angles.tolist()
         #: What the last update did not use: any of "attitude", "suspension" (the tick
         #: was dropped, the estimate held) and "motor" (a wheel left out).
         self.dropped: tuple[str, ...] = ()
@@ -150,7 +168,7 @@ class ContactAngleEstimator:
     @property
     def body_velocity(self) -> NDArray[np.float64]:
         """(2,) m/s, world-aligned x and z: the filter's body velocity (NaN before the first)."""
-        return self._state[:2].copy()
+        return np.array(self._state[:2], dtype=np.float64)
 
     def update(self, pitch: float, pitch_rate: float, angles: Sequence[float],
                angle_rates: Sequence[float], motor_speeds: Sequence[float]) -> NDArray[np.float64]:
@@ -180,9 +198,16 @@ class ContactAngleEstimator:
             raise ValueError(f"expected {joints[0]} suspension angles, {joints[0]} rates and 6 "
                              f"motor speeds, got shapes {angles.shape}, {angle_rates.shape} "
                              f"and {motors.shape}")
-        outcome = _update(self._nodes, self._ends, self._chains, self._wheels, self.radius,
-                          self.dt, self.max_motor_speed, float(pitch), float(pitch_rate),
-                          angles, angle_rates, motors, self._state, self.contact_angles)
+        if self.compiled:
+            outcome = self._run(*self._plan, self.radius, self.dt, self.max_motor_speed,
+                                float(pitch), float(pitch_rate), angles, angle_rates, motors,
+                                self._state, self.contact_angles)
+        else:  # Python: plain lists, which it indexes several times faster than arrays
+            outcome = self._run(*self._plan, self.radius, self.dt, self.max_motor_speed,
+                                float(pitch), float(pitch_rate), angles.tolist(),
+                                angle_rates.tolist(), motors.tolist(), self._state,
+                                self._estimate)
+            self.contact_angles[:] = self._estimate
         self.fitted = bool(outcome & FITTED)
         self.dropped = _DROPPED[outcome >> 1]
         return self.contact_angles
@@ -194,91 +219,81 @@ _DROPPED = tuple(tuple(name for bit, name in ((ATTITUDE, "attitude"), (SUSPENSIO
                  for code in range(8))
 
 
-def _update(nodes: NDArray[np.float64], ends: NDArray[np.int64], chains: NDArray[np.float64],
-            wheels: NDArray[np.int64], radius: float, dt: float, max_motor_speed: float,
-            pitch: float, pitch_rate: float, angles: NDArray[np.float64],
-            angle_rates: NDArray[np.float64], motors: NDArray[np.float64],
-            state: NDArray[np.float64], contact_angles: NDArray[np.float64]) -> int:
+def _update(nodes: Any, tree: Any, ends: Any, chains: Any, radius: float, dt: float,
+            max_motor_speed: float, pitch: float, pitch_rate: float, angles: Any,
+            angle_rates: Any, motors: Any, state: Any, contact_angles: Any) -> int:
     """`ContactAngleEstimator.update`: ``contact_angles`` (rad) and the filter's
     ``state`` (`STATE_SIZE`) in place; returns the outcome's bits (`FITTED`, and
     which readings were dropped).
 
     Compiled where numba is installed (the update runs every tick; in Python the
-    interpreter's overheads are several times the arithmetic).  One call per tick,
-    arrays only, the readings checked here too: the call itself, made after a physics
-    step has emptied the CPU's caches, costs as much as the work.  ``_update.py_func``
-    is the same code run as Python.
+    interpreter's overheads are several times the arithmetic): one call per tick,
+    arrays only, the readings checked here too, since the call itself, made after a
+    physics step has emptied the CPU's caches, costs as much as the work.  As
+    Python (``_update.py_func``) it takes plain lists instead, which the interpreter
+    indexes several times faster than arrays: the code only indexes, unpacks and
+    does scalar arithmetic, so one text serves both, to the bit.
     """
     # readings that cannot be true (NaN fails every comparison)
     outcome = 0
     if not (abs(pitch) <= MAX_PITCH and abs(pitch_rate) <= MAX_RATE):
         outcome |= ATTITUDE
-    for k in range(len(angles)):
-        if not (abs(angles[k]) <= MAX_JOINT_ANGLE and abs(angle_rates[k]) <= MAX_RATE):
+    for angle, rate in zip(angles, angle_rates):  # noqa: B905 (numba's zip has no strict)
+        if not (abs(angle) <= MAX_JOINT_ANGLE and abs(rate) <= MAX_RATE):
             outcome |= SUSPENSION
     if outcome:
         return outcome  # the tick is dropped: the last estimate stands
-    use = np.empty(6, dtype=np.bool_)
+    # per wheel (`WHEEL_ORDER`: the left side's, then the right's): its centre's rate
+    # relative to the body (x, z) and its carrier's pitch rate
+    rates = centre_rates(nodes[0], tree[0], ends[0], chains[0], pitch, pitch_rate, angles,
+                         angle_rates)
+    rates.extend(centre_rates(nodes[1], tree[1], ends[1], chains[1], pitch, pitch_rate, angles,
+                              angle_rates))
+    # the used wheels' rim speeds relative to the ground: motor plus carrier (a pitch-down
+    # turn of the carrier rolls the wheel forward, as the motor's positive turn does)
+    used = [(0.0, 0.0, 0.0)] * 0  # per used wheel: its centre's rate (x, z), |rim speed|
+    total = 0.0
     for w in range(6):
-        use[w] = abs(motors[w]) <= max_motor_speed
-        if not use[w]:
+        if abs(motors[w]) <= max_motor_speed:
+            rate_x, rate_z, carrier = rates[w]
+            rim = radius * (motors[w] + carrier)
+            used.append((rate_x, rate_z, abs(rim)))
+            total += rim
+        else:
             outcome |= MOTOR
-    # per wheel (`WHEEL_ORDER`): its centre's rate relative to the body (x, z) and its
-    # carrier's pitch rate
-    rates = np.empty((6, 3))
-    side_rates = np.empty((3, 3))
-    for side in range(len(wheels)):
-        centre_rates(nodes[side], ends[side], chains[side], pitch, pitch_rate, angles,
-                     angle_rates, side_rates)
-        for k in range(3):
-            for c in range(3):
-                rates[wheels[side, k], c] = side_rates[k, c]
-    # the rim speed relative to the ground: motor plus carrier (a pitch-down turn of the
-    # carrier rolls the wheel forward, as the motor's positive turn does)
-    rims = np.zeros(6)
-    total, count = 0.0, 0
-    for w in range(6):
-        if use[w]:
-            rims[w] = radius * (motors[w] + rates[w, 2])
-            total += rims[w]
-            count += 1
-    if count < 2:
+    if len(used) < 2:
         return outcome  # too few wheels to say anything: the last estimate stands
-    speed = total / count
+    speed = total / len(used)
     if abs(speed) < REST_SPEED:
         return outcome  # at rest: nothing observable, the last estimate stands
     # the body's axis, and the normal to it: the velocity points along the axis to
     # within AXIS_SLOPE_STD, the weight of that pseudo-measurement
-    axis_x, axis_z = math.cos(pitch), -math.sin(pitch)
+    axis_x, axis_z = cos(pitch), -sin(pitch)
     normal_x, normal_z = -axis_z, axis_x
     axis_weight = 1.0 / (AXIS_SLOPE_STD * speed) ** 2
     # the prior: the last estimate, its covariance grown by the process noise (or, the
     # first time, the axis at the wheels' mean speed)
     start = 1.0 / START_STD ** 2
-    if math.isnan(state[0]):
+    if isnan(state[0]):
         prior_x, prior_z, i11, i12, i22 = speed * axis_x, speed * axis_z, start, 0.0, start
     else:
         prior_x, prior_z = state[0], state[1]
         i11, i12, i22 = _aged(state[2], state[3], state[4], (ACCELERATION_STD * dt) ** 2)
-    solution = np.empty(STATE_SIZE)
-    fits = _solve(rates, rims, use, prior_x, prior_z, i11, i12, i22, normal_x, normal_z,
-                  axis_weight, solution)
-    if fits and (solution[0] * axis_x + solution[1] * axis_z) * speed <= 0.0:
+    fits, vx, vz, a11, a12, a22 = _solve(used, prior_x, prior_z, i11, i12, i22, normal_x,
+                                         normal_z, axis_weight)
+    if fits and (vx * axis_x + vz * axis_z) * speed <= 0.0:
         # the body moving against its wheels' travel: the mirror solution of the
         # singular case, a trap the prior cannot pull it out of; restart from the axis
-        solution[0], solution[1] = speed * axis_x, speed * axis_z
-        solution[2], solution[3], solution[4] = start, 0.0, start
+        vx, vz, a11, a12, a22 = speed * axis_x, speed * axis_z, start, 0.0, start
     if not fits:  # no measurement: the prior, aged
-        solution[0], solution[1], solution[2], solution[3], solution[4] = (
-            prior_x, prior_z, i11, i12, i22)
-    for k in range(STATE_SIZE):
-        state[k] = solution[k]
-    vx, vz = state[0], state[1]
+        vx, vz, a11, a12, a22 = prior_x, prior_z, i11, i12, i22
+    state[0], state[1], state[2], state[3], state[4] = vx, vz, a11, a12, a22
     direction = -1.0 if speed < 0.0 else 1.0  # reversing: the tangents point backwards
     for w in range(6):
-        along, up = direction * (vx + rates[w, 0]), direction * (vz + rates[w, 1])
+        rate_x, rate_z, _ = rates[w]
+        along, up = direction * (vx + rate_x), direction * (vz + rate_z)
         if along > 0.0:  # a centre moving against its wheels' travel: not a ground angle
-            contact_angles[w] = math.atan2(up, along)
+            contact_angles[w] = atan2(up, along)
     return outcome | FITTED if fits else outcome
 
 
@@ -292,105 +307,101 @@ def _aged(i11: float, i12: float, i22: float, q: float) -> tuple[float, float, f
     return p22 / det, -p12 / det, p11 / det
 
 
-def _length(x: float, z: float) -> float:
-    """|(x, z)|; written out, not `math.hypot`, so that compiled and Python runs agree to
-    the bit (numba's hypot and CPython's round differently)."""
-    return math.sqrt(x * x + z * z)
-
-
-def _fit(rates: NDArray[np.float64], rims: NDArray[np.float64], use: NDArray[np.bool_],
-         prior_x: float, prior_z: float, i11: float, i12: float, i22: float,
-         normal_x: float, normal_z: float, axis_weight: float,
-         solution: NDArray[np.float64]) -> bool:
+def _fit(used: Any, prior_x: float, prior_z: float, i11: float, i12: float, i22: float,
+         normal_x: float, normal_z: float, axis_weight: float
+         ) -> tuple[bool, float, float, float, float, float]:
     """Gauss–Newton from the prior for the body velocity v that minimizes
 
         Σ_used (|v + ṗ_i| − |rim_i|)² / σ² + (n·v)²·axis_weight + (v − prior)ᵀ I (v − prior),
 
     σ being `WHEEL_SPEED_STD`, n the normal to the body's axis, I the prior's
-    information.  Writes v and the information at the solution (the normal matrix,
-    the posterior's inverse covariance) into ``solution``; returns false where the
-    solve is lost (not finite).  The matrix is positive definite (I is), so every
-    step is defined; no step is longer than the fastest wheel's speed.
+    information; ``used`` holds (ṗ_x, ṗ_z, |rim|) per wheel.  Returns whether it
+    converged to a finite answer (false where the solve is lost), v, and the
+    information at the solution (the normal matrix, the posterior's inverse
+    covariance).  The matrix is positive definite (I is), so every step is defined;
+    no step is longer than the fastest wheel's speed.
+
+    Lengths are sqrt(x² + z²) written out, not `math.hypot`, so that compiled and
+    Python runs agree to the bit (numba's hypot and CPython's round differently).
     """
     wheel_weight = 1.0 / WHEEL_SPEED_STD ** 2
     reach = REST_SPEED
-    for w in range(6):
-        if use[w]:
-            reach = max(reach, abs(rims[w]))
+    for _, _, target in used:
+        if target > reach:
+            reach = target
     tolerance = 1e-6 * reach  # a micrometre per second at walking speed
     vx, vz = prior_x, prior_z
-    a11 = a12 = a22 = 0.0
+    # the prior's and the axis's information, the same at every step
+    base11 = i11 + axis_weight * normal_x * normal_x
+    base12 = i12 + axis_weight * normal_x * normal_z
+    base22 = i22 + axis_weight * normal_z * normal_z
+    a11, a12, a22 = base11, base12, base22
     for _ in range(ITERATIONS):
         # (JᵀJ/σ² + n nᵀ·axis_weight + I) δ = −(Jᵀr/σ² + n (n·v)·axis_weight + I (v − prior))
         lateral = (normal_x * vx + normal_z * vz) * axis_weight
-        a11 = i11 + axis_weight * normal_x * normal_x
-        a12 = i12 + axis_weight * normal_x * normal_z
-        a22 = i22 + axis_weight * normal_z * normal_z
+        a11, a12, a22 = base11, base12, base22
         b1 = -(i11 * (vx - prior_x) + i12 * (vz - prior_z)) - normal_x * lateral
         b2 = -(i12 * (vx - prior_x) + i22 * (vz - prior_z)) - normal_z * lateral
-        for w in range(6):
-            if not use[w]:
-                continue
-            ox, oz = vx + rates[w, 0], vz + rates[w, 1]
-            length = _length(ox, oz)
+        for rate_x, rate_z, target in used:
+            ox, oz = vx + rate_x, vz + rate_z
+            length = sqrt(ox * ox + oz * oz)
             if not length > 1e-12:  # a centre at rest has no direction
                 continue
-            jx, jz, residual = ox / length, oz / length, length - abs(rims[w])
-            a11 += wheel_weight * jx * jx
-            a12 += wheel_weight * jx * jz
-            a22 += wheel_weight * jz * jz
-            b1 -= wheel_weight * jx * residual
-            b2 -= wheel_weight * jz * residual
+            jx, jz, residual = ox / length, oz / length, length - target
+            weighted_x, weighted_z = wheel_weight * jx, wheel_weight * jz
+            a11 += weighted_x * jx
+            a12 += weighted_x * jz
+            a22 += weighted_z * jz
+            b1 -= weighted_x * residual
+            b2 -= weighted_z * residual
         det = a11 * a22 - a12 * a12
         if not det > 0.0:  # lost (NaN or overflow)
-            return False
+            return False, vx, vz, a11, a12, a22
         dx = (a22 * b1 - a12 * b2) / det
         dz = (a11 * b2 - a12 * b1) / det
-        step = _length(dx, dz)
+        step = sqrt(dx * dx + dz * dz)
         if step > reach:  # a trust region: no step longer than the wheels' speed
             dx, dz = dx * reach / step, dz * reach / step
         vx, vz = vx + dx, vz + dz
         if abs(dx) + abs(dz) < tolerance:
             break
-    if not _length(vx, vz) <= 3.0 * reach:  # lost (or NaN)
-        return False
-    solution[0], solution[1], solution[2], solution[3], solution[4] = vx, vz, a11, a12, a22
-    return True
+    if not sqrt(vx * vx + vz * vz) <= 3.0 * reach:  # lost (or NaN)
+        return False, vx, vz, a11, a12, a22
+    return True, vx, vz, a11, a12, a22
 
 
-def _solve(rates: NDArray[np.float64], rims: NDArray[np.float64], use: NDArray[np.bool_],
-           prior_x: float, prior_z: float, i11: float, i12: float, i22: float,
-           normal_x: float, normal_z: float, axis_weight: float,
-           solution: NDArray[np.float64]) -> bool:
+def _solve(used: Any, prior_x: float, prior_z: float, i11: float, i12: float, i22: float,
+           normal_x: float, normal_z: float, axis_weight: float
+           ) -> tuple[bool, float, float, float, float, float]:
     """`_fit`, then the slip test: wheels whose speed misses the fit by more than
-    `SLIP_GATE` of the mean speed are left out (``use`` is updated) and the rest
-    refitted once.  Returns whether the tick is fitted: false where the solve is
-    lost, fewer than two wheels are left, or the refit still misses a wheel (no
+    `SLIP_GATE` of the mean speed are left out and the rest refitted once.  Returns
+    `_fit`'s answer, its first item whether the tick is fitted: false where the solve
+    is lost, fewer than two wheels are left, or the refit still misses a wheel (no
     rigid motion explains the wheels; slip breaks the model's premise).
     """
-    total, count = 0.0, 0
-    for w in range(6):
-        if use[w]:
-            total += abs(rims[w])
-            count += 1
+    total = 0.0
+    for _, _, target in used:
+        total += target
+    count = len(used)
     gate = SLIP_GATE * total / count
     for attempt in range(2):  # the fit, and the refit without the slipping wheels
-        if not _fit(rates, rims, use, prior_x, prior_z, i11, i12, i22, normal_x, normal_z,
-                    axis_weight, solution):
-            return False
-        vx, vz = solution[0], solution[1]
-        slipping = 0
-        for w in range(6):
-            if use[w] and abs(_length(vx + rates[w, 0], vz + rates[w, 1]) - abs(rims[w])) > gate:
-                use[w] = False
-                slipping += 1
+        fit = _fit(used, prior_x, prior_z, i11, i12, i22, normal_x, normal_z, axis_weight)
+        fits, vx, vz = fit[0], fit[1], fit[2]
+        if not fits:
+            return fit
+        holding = [(0.0, 0.0, 0.0)] * 0
+        for rate_x, rate_z, target in used:
+            ox, oz = vx + rate_x, vz + rate_z
+            if not abs(sqrt(ox * ox + oz * oz) - target) > gate:
+                holding.append((rate_x, rate_z, target))
+        slipping = len(used) - len(holding)
         if slipping == 0:
-            return True
+            return fit
         if attempt == 1 or count - slipping < 2:
-            return False
-    return False
+            return False, vx, vz, fit[3], fit[4], fit[5]
+        used = holding
+    return False, 0.0, 0.0, 0.0, 0.0, 0.0
 
 
 #: The update, compiled with everything it calls (`smac_gym.rover.jit`).
-_update = Compiled(_update, calls=(centre_rates, centre_3d, _chain_pitch, rotate, _aged, _length,
-                                   _fit, _solve))
+_update = Compiled(_update, calls=(centre_rates, _centre_3d, _aged, _fit, _solve))

@@ -174,13 +174,10 @@ def test_without_a_given_motor_limit_a_huge_motor_speed_is_still_dropped():
 def test_a_lost_solve_is_reported_as_not_fitting():
     """A solve that does not end on a finite velocity keeps the prior, and says so (the
     earlier solver returned the prior while reporting a fit)."""
-    rates, rims = np.zeros((6, 3)), np.full(6, 0.15)
-    rims[0] = 1e200  # its square overflows: the normal equations are lost
-    solution = np.zeros(estimator_module.STATE_SIZE)
-    use = np.ones(6, dtype=bool)
-    with np.errstate(over="ignore", invalid="ignore"):  # the overflow is the case
-        assert not estimator_module._solve(rates, rims, use, 0.15, 0.0, 1e3, 0.0, 1e3, 0.0,
-                                           1.0, 1e3, solution)
+    used = [(0.0, 0.0, 0.15)] * 6  # per wheel: its centre's rate (x, z), |rim speed|
+    used[0] = (0.0, 0.0, 1e200)  # its square overflows: the normal equations are lost
+    fits, *_ = estimator_module._solve(used, 0.15, 0.0, 1e3, 0.0, 1e3, 0.0, 1.0, 1e3)
+    assert not fits
 
 
 def test_at_rest_the_last_estimate_is_held():
@@ -266,7 +263,8 @@ def test_the_compiled_update_is_its_python_to_the_bit(rover):
     readings: a stale compile cache or a compiler that rounds differently fails here."""
     geometry = RoverGeometry.from_urdf(urdf_path(rover))
     kinematics = PlanarKinematics(geometry)
-    compiled, python = ContactAngleEstimator(geometry, 0.05), ContactAngleEstimator(geometry, 0.05)
+    compiled = ContactAngleEstimator(geometry, 0.05)
+    python = ContactAngleEstimator(geometry, 0.05, compiled=False)
     joints = len(geometry.suspension_joints)
     noise = np.random.default_rng(0)
     for t in np.arange(0.0, 6.0, 0.05):
@@ -274,12 +272,12 @@ def test_the_compiled_update_is_its_python_to_the_bit(rover):
         rates = rates + noise.normal(0.0, 0.05, joints)
         motors = motors * (1.0 + noise.normal(0.0, 0.2, 6))  # some ticks slip past the gate
         expected = compiled.update(pitch, pitch_rate, angles, rates, motors)
-        estimator_module._update.py_func(
-            python._nodes, python._ends, python._chains, python._wheels, python.radius,
-            python.dt, python.max_motor_speed, pitch, pitch_rate, angles, rates, motors,
-            python._state, python.contact_angles)
-        np.testing.assert_array_equal(python.contact_angles, expected)
-    assert estimator_module._update.is_compiled == HAVE_NUMBA  # compared: numba's, and Python
+        np.testing.assert_array_equal(python.update(pitch, pitch_rate, angles, rates, motors),
+                                      expected)
+        np.testing.assert_array_equal(python.body_velocity, compiled.body_velocity)
+        assert (python.fitted, python.dropped) == (compiled.fitted, compiled.dropped)
+    # compared: numba's, on arrays, and Python, on lists
+    assert estimator_module._update.is_compiled == HAVE_NUMBA and not python.compiled
 
 
 @pytest.mark.integration  # a full traverse (or a subprocess)
@@ -292,18 +290,27 @@ def test_without_numba_the_update_runs_as_python():
         import smac_gym
         from smac_gym.policies import ContactAnglePolicy
         from smac_gym.traction import estimator
+        assert not estimator.HAVE_NUMBA
         env = gym.make("smac_gym/Crab-v0", terrain="step")
         policy = ContactAnglePolicy(env)
         obs, _ = env.reset(seed=0)
         for t in range(20):
             obs, *_ = env.step(policy.predict(obs, episode_start=t == 0)[0])
-        assert estimator._update._run is estimator._update.py_func
+        assert not policy.estimator.compiled
         print("python update", policy.contact_angles.round(3))
     """)
     result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
                             timeout=300)
     assert result.returncode == 0, result.stderr
     assert "python update" in result.stdout
+
+
+def test_the_compiled_update_without_numba_is_refused(monkeypatch):
+    monkeypatch.setattr(estimator_module, "HAVE_NUMBA", False)
+    geometry = RoverGeometry.from_urdf(urdf_path("rocker_bogie"))
+    with pytest.raises(ValueError, match="needs numba"):
+        ContactAngleEstimator(geometry, 0.05, compiled=True)
+    assert not ContactAngleEstimator(geometry, 0.05).compiled  # where not installed: Python
 
 
 def test_readings_of_the_wrong_length_are_refused():

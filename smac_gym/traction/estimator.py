@@ -62,8 +62,10 @@ from smac_gym.rover.kinematics import PlanarKinematics, _centre_3d, centre_rates
 from smac_gym.rover.sensors import MAX_JOINT_ANGLE, MAX_PITCH
 
 #: Below this mean rim speed of the wheels (m/s) the rover is at rest: its contact
-#: angles are not observable and the last estimate is held.
-REST_SPEED = 0.01
+#: angles are not observable and the last estimate is held.  A fifth of the nominal
+#: 0.15 m/s: the last ticks of a stop, slower than that, read noise (a wheel's speed
+#: error is its share of a slower mean), and the estimate they leave is the one held.
+REST_SPEED = 0.03
 #: A wheel's rim speed as a measurement of its centre's speed: its standard deviation,
 #: m/s.  The encoders' quantization and the suspension rates, differenced from angle
 #: sensors between ticks, carry about this much at the default sensor noise.
@@ -75,7 +77,8 @@ AXIS_SLOPE_STD = 0.13
 #: The body's acceleration between ticks, m/s², as a standard deviation: the filter's
 #: process noise, which lets the last estimate age.
 ACCELERATION_STD = 0.5
-#: The first estimate: the body's axis at the wheels' mean speed, to within this, m/s.
+#: The first estimate: the body's axis at the wheels' median speed (a glitch on one
+#: wheel does not seed the filter), to within this, m/s.
 START_STD = 0.05
 #: A wheel whose speed misses the fitted motion by more than this share of the mean
 #: speed slips: it is left out of the tick's fit.
@@ -252,12 +255,14 @@ def _update(nodes: Any, tree: Any, ends: Any, chains: Any, radius: float, dt: fl
     # the used wheels' rim speeds relative to the ground: motor plus carrier (a pitch-down
     # turn of the carrier rolls the wheel forward, as the motor's positive turn does)
     used = [(0.0, 0.0, 0.0)] * 0  # per used wheel: its centre's rate (x, z), |rim speed|
+    rims = [0.0] * 0
     total = 0.0
     for w in range(6):
         if abs(motors[w]) <= max_motor_speed:
             rate_x, rate_z, carrier = rates[w]
             rim = radius * (motors[w] + carrier)
             used.append((rate_x, rate_z, abs(rim)))
+            rims.append(rim)
             total += rim
         else:
             outcome |= MOTOR
@@ -272,10 +277,10 @@ def _update(nodes: Any, tree: Any, ends: Any, chains: Any, radius: float, dt: fl
     normal_x, normal_z = -axis_z, axis_x
     axis_weight = 1.0 / (AXIS_SLOPE_STD * speed) ** 2
     # the prior: the last estimate, its covariance grown by the process noise (or, the
-    # first time, the axis at the wheels' mean speed)
-    start = 1.0 / START_STD ** 2
+    # first time, the axis at the wheels' median speed)
+    start, first = 1.0 / START_STD ** 2, _median(rims)
     if isnan(state[0]):
-        prior_x, prior_z, i11, i12, i22 = speed * axis_x, speed * axis_z, start, 0.0, start
+        prior_x, prior_z, i11, i12, i22 = first * axis_x, first * axis_z, start, 0.0, start
     else:
         prior_x, prior_z = state[0], state[1]
         i11, i12, i22 = _aged(state[2], state[3], state[4], (ACCELERATION_STD * dt) ** 2)
@@ -284,7 +289,7 @@ def _update(nodes: Any, tree: Any, ends: Any, chains: Any, radius: float, dt: fl
     if fits and (vx * axis_x + vz * axis_z) * speed <= 0.0:
         # the body moving against its wheels' travel: the mirror solution of the
         # singular case, a trap the prior cannot pull it out of; restart from the axis
-        vx, vz, a11, a12, a22 = speed * axis_x, speed * axis_z, start, 0.0, start
+        vx, vz, a11, a12, a22 = first * axis_x, first * axis_z, start, 0.0, start
     if not fits:  # no measurement: the prior, aged
         vx, vz, a11, a12, a22 = prior_x, prior_z, i11, i12, i22
     state[0], state[1], state[2], state[3], state[4] = vx, vz, a11, a12, a22
@@ -295,6 +300,15 @@ def _update(nodes: Any, tree: Any, ends: Any, chains: Any, radius: float, dt: fl
         if along > 0.0:  # a centre moving against its wheels' travel: not a ground angle
             contact_angles[w] = atan2(up, along)
     return outcome | FITTED if fits else outcome
+
+
+def _median(values: Any) -> float:
+    """The median of a non-empty list of floats."""
+    ordered = sorted(values)
+    middle = len(ordered) // 2
+    if len(ordered) % 2:
+        return ordered[middle]
+    return 0.5 * (ordered[middle - 1] + ordered[middle])
 
 
 def _aged(i11: float, i12: float, i22: float, q: float) -> tuple[float, float, float]:
@@ -404,4 +418,5 @@ def _solve(used: Any, prior_x: float, prior_z: float, i11: float, i12: float, i2
 
 
 #: The update, compiled with everything it calls (`smac_gym.rover.jit`).
-_update = Compiled(_update, calls=(centre_rates, _centre_3d, _aged, _fit, _solve))
+_update = Compiled(_update, calls=(centre_rates, _centre_3d, _median, _aged, _fit,
+                                   _solve))

@@ -35,18 +35,19 @@ from smac_gym.rover.kinematics import PlanarKinematics
 from smac_gym.rover.sensors import MAX_JOINT_ANGLE, MAX_PITCH
 from smac_gym.traction.controller import side_wheel_speeds
 from smac_gym.traction.estimator import ContactAngleEstimator
+from smac_gym.traction.filter import AlphaBetaFilter
 
 #: The controller's contact angles are each wheel's estimate through an alpha-beta
-#: filter: a level that moves this share of the way to the estimate each tick (sensor
-#: noise reaches the estimate through the differenced suspension angles, and
-#: unfiltered it made the wheels fight) ...
+#: filter (`smac_gym.traction.filter`): a level that moves this share of the way to the
+#: estimate each tick (sensor noise reaches the estimate through the differenced
+#: suspension angles, and unfiltered it made the wheels fight) ...
 SMOOTHING = 0.5
 #: ... and a trend, rad per tick, that takes this share of each tick's innovation, so
 #: that the level does not lag a slope that changes steadily; the controller uses the
 #: level a tick ahead (level + trend), the angle over the tick its commands act on.
 TREND_GAIN = 0.1
-#: An innovation beyond this, rad, is a jump (an edge met, not a slope changing): the
-#: trend restarts from zero, and the level moves as a plain low-pass's would.
+#: An innovation beyond this, rad (about 6°), is a jump (an edge met, not a slope
+#: changing): the trend restarts from zero, and the level moves as a low-pass's would.
 TREND_GATE = 0.1
 #: Ticks in a row whose suspension readings are dropped after which the current angles
 #: are taken as the reference for the next rates (a sensor re-zeroed, not a glitch).
@@ -118,8 +119,8 @@ class ContactAnglePolicy(_ContactAngleControl):
         self._last_pitch = 0.0
         self._ticks = 1  # since the last good suspension angles
         self._dropped = 0  # ticks in a row whose suspension readings were dropped
-        self._level = np.zeros(len(WHEEL_ORDER))  # the contact-angle filter's, rad
-        self._trend = np.zeros(len(WHEEL_ORDER))  # rad per tick
+        #: The estimate's filter: the controller's `contact_angles` are its output.
+        self.filter = AlphaBetaFilter(len(WHEEL_ORDER), SMOOTHING, TREND_GAIN, TREND_GATE)
 
     def predict(
         self,
@@ -157,18 +158,8 @@ class ContactAnglePolicy(_ContactAngleControl):
         if "attitude" in dropped and not abs(pitch) <= MAX_PITCH:
             pitch = self._last_pitch
         self._last_pitch = pitch
-        self._filter(estimate)
+        self.contact_angles[:] = self.filter.update(estimate)
         return self._action(pitch, angles), state
-
-    def _filter(self, estimate: NDArray[np.float64]) -> None:
-        """`contact_angles` from the tick's ``estimate`` (rad): the alpha-beta filter's
-        level and trend per wheel (`SMOOTHING`, `TREND_GAIN`, `TREND_GATE`), a tick ahead."""
-        predicted = self._level + self._trend
-        innovation = estimate - predicted
-        self._level = predicted + SMOOTHING * innovation
-        self._trend = np.where(np.abs(innovation) > TREND_GATE, 0.0,
-                               self._trend + TREND_GAIN * innovation)
-        self.contact_angles[:] = self._level + self._trend
 
     def estimates(self) -> Estimates:
         """The contact angles the controller used last (`Estimating`)."""
@@ -178,8 +169,7 @@ class ContactAnglePolicy(_ContactAngleControl):
         """Forget the estimate (level ground), as at power-up; the next call starts afresh."""
         self.estimator.reset()
         self.contact_angles[:] = 0.0
-        self._level[:] = 0.0
-        self._trend[:] = 0.0
+        self.filter.reset()
         self._started = False
         self._last_angles = None
         self._last_pitch, self._ticks, self._dropped = 0.0, 1, 0

@@ -1,4 +1,5 @@
-"""Contact-angle traction control (Iagnemma & Dubowsky): the estimator and the controller.
+"""Contact-angle traction control (Iagnemma & Dubowsky): the estimator, the filter on its
+angles, and the controller.
 
 numpy only (numba, where installed, compiles the estimator's update): it reads the
 rover's geometry and kinematics (`smac_gym.rover`), and nothing of the simulator,

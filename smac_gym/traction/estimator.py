@@ -278,8 +278,9 @@ def _update(nodes: Any, tree: Any, ends: Any, chains: Any, radius: float, dt: fl
     axis_weight = 1.0 / (AXIS_SLOPE_STD * speed) ** 2
     # the prior: the last estimate, its covariance grown by the process noise (or, the
     # first time, the axis at the wheels' median speed)
-    start, first = 1.0 / START_STD ** 2, _median(rims)
+    start = 1.0 / START_STD ** 2
     if isnan(state[0]):
+        first = _median(rims)
         prior_x, prior_z, i11, i12, i22 = first * axis_x, first * axis_z, start, 0.0, start
     else:
         prior_x, prior_z = state[0], state[1]
@@ -289,6 +290,7 @@ def _update(nodes: Any, tree: Any, ends: Any, chains: Any, radius: float, dt: fl
     if fits and (vx * axis_x + vz * axis_z) * speed <= 0.0:
         # the body moving against its wheels' travel: the mirror solution of the
         # singular case, a trap the prior cannot pull it out of; restart from the axis
+        first = _median(rims)
         vx, vz, a11, a12, a22 = first * axis_x, first * axis_z, start, 0.0, start
     if not fits:  # no measurement: the prior, aged
         vx, vz, a11, a12, a22 = prior_x, prior_z, i11, i12, i22

@@ -167,9 +167,9 @@ def _time_contact_angles(env_id: str, episodes: int = 3) -> dict[str, float]:
     """Median µs, timed inside traverses of the step: ``update``, the contact-angle
     estimator's update; ``control``, the rest of `ContactAnglePolicy.predict` (its
     controller); ``python``, the same update run as Python (what runs without numba) on
-    the same readings by a second estimator; ``smac``, SMAC's estimator update on the same
-    ticks' observations (a third estimator, after the policy's tick), the reference the
-    ratios are taken against: paired tick by tick, the machine's speed cancels in them
+    the same readings by a second estimator (timed first); ``smac``, SMAC's estimator update
+    on the same ticks' observations (a third estimator, after the policy's tick), the
+    reference the ratios are taken against: paired tick by tick, the machine's speed cancels in them
     even where it changes within a run."""
     env = gym.make(env_id, terrain="step")
     policy = ContactAnglePolicy(env)
@@ -181,12 +181,14 @@ def _time_contact_angles(env_id: str, episodes: int = 3) -> dict[str, float]:
     updates, predicts, pythons, smacs = [], [], [], []
 
     def timed_update(*args: Any) -> Any:
-        start = time.perf_counter()
-        estimate = estimator_update(*args)
-        updates.append(time.perf_counter() - start)
+        # the Python update first after the physics step, the compiled one next and SMAC's
+        # last: the later ones find the caches warmer, so the ratios err high, not low
         start = time.perf_counter()
         shadow.update(*args)
         pythons.append(time.perf_counter() - start)
+        start = time.perf_counter()
+        estimate = estimator_update(*args)
+        updates.append(time.perf_counter() - start)
         return estimate
 
     estimator.update = timed_update  # type: ignore[method-assign]

@@ -6,9 +6,10 @@ encoders' speeds; `smac_gym.traction.estimator` turns them into each wheel's
 contact angle, filtered (`SMOOTHING`, `TREND_GAIN`, `TREND_GATE`), and
 `smac_gym.traction.controller` into wheel speeds that let the wheels of each side
 move as the rigid suspension allows at the nominal speed.  Readings that cannot be
-true (the estimator's rules) never reach the estimate or the filter: the controller
-then uses the last good pitch and suspension angles, and the next good angles
-are differenced over the ticks since the last.  `ContactAngleOraclePolicy` runs the
+true (the estimator's rules) never reach the estimate: the estimator holds its last
+one, which the filter takes in as that tick's, the controller uses the last good
+pitch and suspension angles, and the next good angles are differenced over the ticks
+since the last.  `ContactAngleOraclePolicy` runs the
 same controller on the env's true contact angles (`RoverEnv.ground_truth`),
 pitch and suspension angles: the approach's upper bound.
 """
@@ -47,7 +48,8 @@ SMOOTHING = 0.5
 #: level a tick ahead (level + trend), the angle over the tick its commands act on.
 TREND_GAIN = 0.1
 #: An innovation beyond this, rad (about 6°), is a jump (an edge met, not a slope
-#: changing): the trend restarts from zero, and the level moves as a low-pass's would.
+#: changing): the trend restarts from zero (the level still takes its share of the
+#: innovation, from the prediction).
 TREND_GATE = 0.1
 #: Ticks in a row whose suspension readings are dropped after which the current angles
 #: are taken as the reference for the next rates (a sensor re-zeroed, not a glitch).

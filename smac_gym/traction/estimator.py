@@ -275,22 +275,24 @@ def _update(nodes: Any, tree: Any, ends: Any, chains: Any, radius: float, dt: fl
     # within AXIS_SLOPE_STD, the weight of that pseudo-measurement
     axis_x, axis_z = cos(pitch), -sin(pitch)
     normal_x, normal_z = -axis_z, axis_x
-    axis_weight = 1.0 / (AXIS_SLOPE_STD * speed) ** 2
+    spread = AXIS_SLOPE_STD * speed
+    axis_weight = 1.0 / (spread * spread)  # squares as products: `_fit`'s docstring says why
     # the prior: the last estimate, its covariance grown by the process noise (or, the
     # first time, the axis at the wheels' median speed)
-    start = 1.0 / START_STD ** 2
+    start = 1.0 / (START_STD * START_STD)
     if isnan(state[0]):
-        first = _median(rims)
+        first = _start_speed(rims, speed)
         prior_x, prior_z, i11, i12, i22 = first * axis_x, first * axis_z, start, 0.0, start
     else:
         prior_x, prior_z = state[0], state[1]
-        i11, i12, i22 = _aged(state[2], state[3], state[4], (ACCELERATION_STD * dt) ** 2)
+        spread = ACCELERATION_STD * dt
+        i11, i12, i22 = _aged(state[2], state[3], state[4], spread * spread)
     fits, vx, vz, a11, a12, a22 = _solve(used, prior_x, prior_z, i11, i12, i22, normal_x,
                                          normal_z, axis_weight)
     if fits and (vx * axis_x + vz * axis_z) * speed <= 0.0:
         # the body moving against its wheels' travel: the mirror solution of the
         # singular case, a trap the prior cannot pull it out of; restart from the axis
-        first = _median(rims)
+        first = _start_speed(rims, speed)
         vx, vz, a11, a12, a22 = first * axis_x, first * axis_z, start, 0.0, start
     if not fits:  # no measurement: the prior, aged
         vx, vz, a11, a12, a22 = prior_x, prior_z, i11, i12, i22
@@ -304,13 +306,17 @@ def _update(nodes: Any, tree: Any, ends: Any, chains: Any, radius: float, dt: fl
     return outcome | FITTED if fits else outcome
 
 
-def _median(values: Any) -> float:
-    """The median of a non-empty list of floats."""
-    ordered = sorted(values)
+def _start_speed(rims: Any, mean: float) -> float:
+    """The speed a fresh estimate starts from, m/s: the median of the wheels' rim speeds
+    (a non-empty list), which one glitched wheel cannot move far; the ``mean`` where the
+    two disagree in direction (the restart must point along the wheels' travel)."""
+    ordered = sorted(rims)
     middle = len(ordered) // 2
     if len(ordered) % 2:
-        return ordered[middle]
-    return 0.5 * (ordered[middle - 1] + ordered[middle])
+        median = ordered[middle]
+    else:
+        median = 0.5 * (ordered[middle - 1] + ordered[middle])
+    return median if median * mean > 0.0 else mean
 
 
 def _aged(i11: float, i12: float, i22: float, q: float) -> tuple[float, float, float]:
@@ -337,10 +343,12 @@ def _fit(used: Any, prior_x: float, prior_z: float, i11: float, i12: float, i22:
     covariance).  The matrix is positive definite (I is), so every step is defined;
     no step is longer than the fastest wheel's speed.
 
-    Lengths are sqrt(x² + z²) written out, not `math.hypot`, so that compiled and
-    Python runs agree to the bit (numba's hypot and CPython's round differently).
+    Lengths are sqrt(x² + z²) written out, not `math.hypot`, and squares are products,
+    not ``** 2``, so that compiled and Python runs agree to the bit: numba's hypot and
+    CPython's round differently, and CPython's ``x ** 2`` (the C library's pow) differs
+    from x·x, numba's, in about one value in a thousand.
     """
-    wheel_weight = 1.0 / WHEEL_SPEED_STD ** 2
+    wheel_weight = 1.0 / (WHEEL_SPEED_STD * WHEEL_SPEED_STD)
     reach = REST_SPEED
     for _, _, target in used:
         if target > reach:
@@ -420,5 +428,5 @@ def _solve(used: Any, prior_x: float, prior_z: float, i11: float, i12: float, i2
 
 
 #: The update, compiled with everything it calls (`smac_gym.rover.jit`).
-_update = Compiled(_update, calls=(centre_rates, _centre_3d, _median, _aged, _fit,
+_update = Compiled(_update, calls=(centre_rates, _centre_3d, _start_speed, _aged, _fit,
                                    _solve))

@@ -4,12 +4,14 @@ The estimator's angles carry the noise of the suspension rates, differenced from
 quantized angle sensors between ticks, and unfiltered that noise made the wheels
 fight.  A plain low-pass holds it back but lags: where a slope changes steadily,
 as it does along a hill, the filtered angle trails the true one, and the wheels'
-speeds with it.  An alpha-beta filter (a level and a trend per wheel, the
-steady-state form of a constant-velocity Kalman filter) follows a steady change
+speeds with it.  An alpha-beta filter (a level and a trend per wheel, of the form
+a constant-velocity Kalman filter takes in its steady state, its two gains chosen
+by the closed loop's slip rather than by noise figures) follows a steady change
 without that lag, and its one-tick-ahead value (level + trend) is the angle over
 the tick that the commands act on.  An edge is not a steady change: where the
 innovation jumps past ``gate`` the trend restarts from zero, so that a step's face
-does not send it overshooting.
+does not send it overshooting.  A non-finite value is not a measurement: that
+channel is predicted (level + trend) instead.
 
 numpy only; one instance per policy, `reset` at each episode.
 """
@@ -26,7 +28,8 @@ class AlphaBetaFilter:
     Args:
         size: the number of channels (one per wheel).
         smoothing: share of each tick's innovation the level takes (alpha, in (0, 1]).
-        trend_gain: share of it the trend takes, per tick (beta, ≥ 0; 0: a plain low-pass).
+        trend_gain: share of it the trend takes, per tick (beta, in [0, 1]; 0: a plain
+            low-pass).
         gate: an innovation beyond this (the channel's unit) restarts that channel's trend
             from zero.
 
@@ -50,9 +53,10 @@ class AlphaBetaFilter:
         self.trend[:] = 0.0
 
     def update(self, measured: NDArray[np.float64]) -> NDArray[np.float64]:
-        """One tick's ``measured`` values in; returns the level a tick ahead (level + trend)."""
+        """One tick's ``measured`` values in; returns the level a tick ahead (level + trend).
+        A non-finite value leaves its channel on its prediction."""
         predicted = self.level + self.trend
-        innovation = measured - predicted
+        innovation = np.where(np.isfinite(measured), measured - predicted, 0.0)
         self.level = predicted + self.smoothing * innovation
         self.trend = np.where(np.abs(innovation) > self.gate, 0.0,
                               self.trend + self.trend_gain * innovation)

@@ -191,6 +191,36 @@ def test_at_rest_the_last_estimate_is_held():
     np.testing.assert_array_equal(after, before)
 
 
+def test_below_a_fifth_of_the_nominal_speed_the_estimate_is_held():
+    """The last slow ticks of a stop read noise (each wheel's error is a larger share of a
+    slower mean): under 0.03 m/s of mean rim speed they are not used."""
+    geometry = RoverGeometry.from_urdf(urdf_path("rocker_bogie"))
+    kinematics, estimator = PlanarKinematics(geometry), ContactAngleEstimator(geometry, 0.05)
+    joints = len(geometry.suspension_joints)
+    readings, _ = truth(kinematics, 1.0, joints)
+    before = estimator.update(*readings).copy()
+    pitch, _, angles, _, _ = readings
+    noise = np.random.default_rng(3)
+    for _ in range(5):  # 0.02 m/s, with the suspension rates' noise
+        after = estimator.update(pitch, 0.0, angles, noise.normal(0.0, 0.05, joints),
+                                 np.full(6, 0.02 / geometry.wheel_radius))
+    np.testing.assert_array_equal(after, before)
+
+
+def test_one_glitched_wheel_does_not_seed_the_first_estimate():
+    """The first estimate starts at the wheels' median speed: a wheel reading five times
+    the others (under the motor's limit), on a tick the slip test then cannot fit, leaves
+    the body at the others' speed, not at their mean."""
+    geometry = RoverGeometry.from_urdf(urdf_path("rocker_bogie"))
+    estimator = ContactAngleEstimator(geometry, 0.05)
+    joints = len(geometry.suspension_joints)
+    motors = np.full(6, 0.15 / geometry.wheel_radius)
+    motors[0] *= 5.0
+    estimator.update(0.0, 0.0, np.zeros(joints), np.zeros(joints), motors)
+    assert not estimator.fitted
+    np.testing.assert_allclose(estimator.body_velocity, (0.15, 0.0), atol=1e-9)
+
+
 def test_level_ground_with_a_still_suspension_reads_level():
     geometry = RoverGeometry.from_urdf(urdf_path("crab"))
     estimator = ContactAngleEstimator(geometry, 0.05)
@@ -278,6 +308,38 @@ def test_the_compiled_update_is_its_python_to_the_bit(rover):
         assert (python.fitted, python.dropped) == (compiled.fitted, compiled.dropped)
     # compared: numba's, on arrays, and Python, on lists
     assert estimator_module._update.is_compiled == HAVE_NUMBA and not python.compiled
+
+
+@pytest.mark.skipif(not HAVE_NUMBA, reason="the fast extra (numba) is not installed")
+@pytest.mark.parametrize("rover", ROVERS)
+def test_compiled_and_python_agree_on_twenty_thousand_fuzzed_ticks(rover):
+    """Cruising, slowing, near rest and reversing, slipping wheels, glitched and missing
+    readings: a rounding that differs between numba and CPython (``x ** 2`` did, on one tick
+    in 5 000 here) shows, where a hundred clean ticks miss it."""
+    geometry = RoverGeometry.from_urdf(urdf_path(rover))
+    kinematics = PlanarKinematics(geometry)
+    compiled = ContactAngleEstimator(geometry, 0.05, compiled=True)
+    python = ContactAngleEstimator(geometry, 0.05, compiled=False)
+    joints = len(geometry.suspension_joints)
+    rng = np.random.default_rng(7)
+    clean = [truth(kinematics, t, joints)[0] for t in np.arange(0.0, 6.0, 0.05)]
+    for tick in range(20000):  # the old ``x ** 2`` differed on about 4 of them
+        pitch, pitch_rate, angles, rates, motors = clean[tick % len(clean)]
+        scale = rng.choice([1.0, 1.0, 0.3, 0.15, -1.0])  # cruising, slowing, near rest, back
+        motors = motors * scale * (1.0 + rng.normal(0.0, 0.2, 6))
+        rates = rates * scale + rng.normal(0.0, 0.05, joints)
+        pitch = pitch + rng.normal(0.0, 0.01)
+        if rng.random() < 0.03:
+            motors[rng.integers(6)] = rng.choice([np.nan, np.inf, 5e3])
+        if rng.random() < 0.01:
+            pitch = rng.choice([np.nan, 10.0, -math.pi / 4])
+        expected = compiled.update(pitch, pitch_rate, angles, rates, motors).copy()
+        np.testing.assert_array_equal(python.update(pitch, pitch_rate, angles, rates, motors),
+                                      expected, err_msg=f"tick {tick}")
+        np.testing.assert_array_equal(python.body_velocity, compiled.body_velocity)
+        if tick % 500 == 499:
+            compiled.reset()
+            python.reset()
 
 
 @pytest.mark.integration  # a full traverse (or a subprocess)

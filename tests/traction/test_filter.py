@@ -7,10 +7,11 @@ from smac_gym.traction.filter import AlphaBetaFilter
 def test_a_steady_change_is_followed_a_tick_ahead_where_a_low_pass_lags():
     ramp = 0.01 * np.arange(60.0)  # rad, one value per tick
     trend, low_pass = AlphaBetaFilter(1, 0.5, 0.1, gate=0.1), AlphaBetaFilter(1, 0.5, 0.0, 0.1)
-    for t, value in enumerate(ramp):
+    for value in ramp:
         ahead, lagging = trend.update(np.array([value])), low_pass.update(np.array([value]))
-    assert ahead[0] == pytest.approx(0.01 * (t + 1), abs=1e-5)  # the next tick's value
-    assert lagging[0] == pytest.approx(0.01 * (t - 1), abs=1e-5)  # (1 − α)/α = 1 tick behind
+    last = len(ramp) - 1
+    assert ahead[0] == pytest.approx(0.01 * (last + 1), abs=1e-5)  # the next tick's value
+    assert lagging[0] == pytest.approx(0.01 * (last - 1), abs=1e-5)  # (1 − α)/α = 1 tick behind
 
 
 def test_a_jump_past_the_gate_restarts_the_trend_which_barely_overshoots():
@@ -39,3 +40,14 @@ def test_noise_is_held_back_and_reset_forgets():
 def test_gains_out_of_range_are_refused(smoothing, gain, gate):
     with pytest.raises(ValueError, match="smoothing"):
         AlphaBetaFilter(6, smoothing, gain, gate)
+
+
+def test_a_non_finite_value_leaves_its_channel_on_its_prediction():
+    f = AlphaBetaFilter(2, 0.5, 0.1, gate=0.1)
+    for value in 0.01 * np.arange(20.0):
+        f.update(np.array([value, value]))
+    ahead = f.level + f.trend
+    out = f.update(np.array([np.nan, np.inf]))
+    np.testing.assert_allclose(out, ahead + f.trend)  # predicted on, the trend kept
+    assert np.all(np.isfinite(f.level)) and np.all(np.isfinite(f.trend))
+    assert np.isfinite(f.update(np.array([0.2, 0.2]))).all()  # and it goes on

@@ -285,8 +285,8 @@ def _update(nodes: Any, tree: Any, ends: Any, chains: Any, radius: float, dt: fl
         prior_x, prior_z, i11, i12, i22 = first * axis_x, first * axis_z, start, 0.0, start
     else:
         prior_x, prior_z = state[0], state[1]
-        spread = ACCELERATION_STD * dt
-        i11, i12, i22 = _aged(state[2], state[3], state[4], spread * spread)
+        drift = ACCELERATION_STD * dt  # m/s the velocity may change in a tick, 1 sigma
+        i11, i12, i22 = _aged(state[2], state[3], state[4], drift * drift)
     fits, vx, vz, a11, a12, a22 = _solve(used, prior_x, prior_z, i11, i12, i22, normal_x,
                                          normal_z, axis_weight)
     if fits and (vx * axis_x + vz * axis_z) * speed <= 0.0:

@@ -167,10 +167,16 @@ def _time_contact_angles(env_id: str, episodes: int = 3) -> dict[str, float]:
     """Median µs, timed inside traverses of the step: ``update``, the contact-angle
     estimator's update; ``control``, the rest of `ContactAnglePolicy.predict` (its
     controller); ``python``, the same update run as Python (what runs without numba) on
-    the same readings by a second estimator (timed first); ``smac``, SMAC's estimator update
-    on the same ticks' observations (a third estimator, after the policy's tick), the
-    reference the ratios are taken against: paired tick by tick, the machine's speed cancels in them
-    even where it changes within a run."""
+    the same readings by a second estimator; ``smac``, SMAC's estimator update on the same
+    ticks' observations (a third estimator), the reference the ratios are taken against.
+
+    All three update on every tick, and each is timed on the ticks where it runs first
+    after the physics step, which has emptied the CPU's caches, as each does in its own
+    policy: they take that place in turn, tick by tick, so each figure is the median of
+    a third of the ticks, and the machine's speed, which changes within a run, cancels
+    in the ratios.  ``control`` is the policy's tick less the two updates in it, timed on
+    the ticks where SMAC's update runs first.
+    """
     env = gym.make(env_id, terrain="step")
     policy = ContactAnglePolicy(env)
     smac = SMACPolicy(env)
@@ -178,38 +184,49 @@ def _time_contact_angles(env_id: str, episodes: int = 3) -> dict[str, float]:
     shadow = ContactAngleEstimator(estimator.geometry, estimator.dt, estimator.max_motor_speed,
                                    compiled=False)
     estimator_update = estimator.update
-    updates, predicts, pythons, smacs = [], [], [], []
+    updates, controls, pythons, smacs = [], [], [], []
+    first = ["smac"]  # which update runs first after this tick's physics step
+    inside = [0.0]  # s, the two updates' time in this tick's policy
 
     def timed_update(*args: Any) -> Any:
-        # the Python update first after the physics step, the compiled one next and SMAC's
-        # last: the later ones find the caches warmer, so the ratios err high, not low
-        start = time.perf_counter()
-        shadow.update(*args)
-        pythons.append(time.perf_counter() - start)
-        start = time.perf_counter()
-        estimate = estimator_update(*args)
-        updates.append(time.perf_counter() - start)
-        return estimate
+        order = (shadow.update, estimator_update)
+        if first[0] == "compiled":
+            order = order[::-1]
+        inside[0] = 0.0
+        for update in order:
+            start = time.perf_counter()
+            update(*args)
+            elapsed = time.perf_counter() - start
+            inside[0] += elapsed
+            if update is order[0] and first[0] != "smac":
+                (updates if update is estimator_update else pythons).append(elapsed)
+        return estimator.contact_angles
 
     estimator.update = timed_update  # type: ignore[method-assign]
+    tick = 0
     for seed in range(episodes):
         observation, _ = env.reset(seed=seed)
         smac.reset(observation)
         while True:
-            start = time.perf_counter()
-            action, _ = policy.predict(observation)
-            middle = time.perf_counter()
-            smac.estimator.update(observation)
-            predicts.append(middle - start)
-            smacs.append(time.perf_counter() - middle)
+            first[0] = ("python", "compiled", "smac")[tick % 3]
+            tick += 1
+            if first[0] == "smac":
+                start = time.perf_counter()
+                smac.estimator.update(observation)
+                middle = time.perf_counter()
+                action, _ = policy.predict(observation)
+                smacs.append(middle - start)
+                controls.append(time.perf_counter() - middle - inside[0])
+            else:
+                action, _ = policy.predict(observation)
+                smac.estimator.update(observation)
             observation, _, terminated, truncated, _ = env.step(action)
             if terminated or truncated:
                 break
     env.close()
-    update, python = statistics.median(updates), statistics.median(pythons)
-    return {"update": 1e6 * update, "python": 1e6 * python,
-            "control": 1e6 * (statistics.median(predicts) - update - python),
-            "smac": 1e6 * statistics.median(smacs)}
+    return {"update": 1e6 * statistics.median(updates),
+            "python": 1e6 * statistics.median(pythons),
+            "control": 1e6 * statistics.median(controls), "smac": 1e6 * statistics.median(smacs)}
 
 
 def run(blocks: int = 2000, resets: int = 200, traverses: int = 3) -> dict[str, Any]:

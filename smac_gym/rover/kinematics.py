@@ -14,8 +14,8 @@ suspension it cannot describe adds its own class with the members of
 `SuspensionKinematics`.
 
 SMAC (`smac_gym.smac`) and the contact-angle estimator (`smac_gym.traction`) both
-read the suspension through this module.  `rotate`, `_centre_3d` and `centre_rates`
-are plain Python that numba can also compile: the
+read the suspension through this module.  `rotate`, `_centre_3d`, `_chain_rate` and
+`centre_rates` are plain Python that numba can also compile: the
 contact-angle estimator's update compiles them with it where numba is installed
 (`smac_gym.rover.jit`).
 """
@@ -142,6 +142,48 @@ def _centre_3d(pitch: float, angles: Any, chain: Any) -> tuple[float, float, flo
     return x * c + z * s, -x * s + z * c, carrier
 
 
+def _chain_rate(pitch: float, pitch_rate: float, angles: Any, angle_rates: Any, chain: Any
+                ) -> tuple[float, float, float]:
+    """The rate of change of `_centre_3d` (m/s, x and z; rad/s, the carrier's pitch),
+    analytically: `_centre_3d`'s loop differentiated in time, the rotation's rows carried
+    with their rates.  Turned by a joint about x, a row's pair (u, w) becomes
+    (u', w') = (u cos q + w sin q, w cos q − u sin q) and its rate (u̇, ẇ) becomes
+    (u̇ cos q + ẇ sin q + q̇·w', ẇ cos q − u̇ sin q − q̇·u'); about y likewise, the sine's
+    sign reversed.  The pitch turns the result: d/dt rotate(p, β) = rotate(ṗ, β) +
+    β̇·(z', −x') for the turned (x', z').  Exact where a central difference of
+    `_centre_3d` is not, and one pass where that takes two.
+    """
+    x = z = dx = dz = 0.0
+    a0, a1, a2, c0, c1, c2 = 1.0, 0.0, 0.0, 0.0, 0.0, 1.0
+    da0 = da1 = da2 = dc0 = dc1 = dc2 = 0.0  # the rotation's rows' rates
+    carrier_rate = pitch_rate
+    for link in chain:
+        ox, oy, oz, joint, about_x, sign = link
+        x += a0 * ox + a1 * oy + a2 * oz
+        z += c0 * ox + c1 * oy + c2 * oz
+        dx += da0 * ox + da1 * oy + da2 * oz
+        dz += dc0 * ox + dc1 * oy + dc2 * oz
+        index = int(joint)
+        if index >= 0:
+            q, rate = sign * angles[index], sign * angle_rates[index]
+            cq, sq = cos(q), sin(q)
+            if about_x:  # R·Rx(q): columns 1 and 2 turn
+                a1, a2 = a1 * cq + a2 * sq, a2 * cq - a1 * sq
+                c1, c2 = c1 * cq + c2 * sq, c2 * cq - c1 * sq
+                da1, da2 = da1 * cq + da2 * sq + rate * a2, da2 * cq - da1 * sq - rate * a1
+                dc1, dc2 = dc1 * cq + dc2 * sq + rate * c2, dc2 * cq - dc1 * sq - rate * c1
+            else:  # R·Ry(q): columns 0 and 2 turn
+                a0, a2 = a0 * cq - a2 * sq, a0 * sq + a2 * cq
+                c0, c2 = c0 * cq - c2 * sq, c0 * sq + c2 * cq
+                da0, da2 = da0 * cq - da2 * sq - rate * a2, da0 * sq + da2 * cq + rate * a0
+                dc0, dc2 = dc0 * cq - dc2 * sq - rate * c2, dc0 * sq + dc2 * cq + rate * c0
+                carrier_rate += rate
+    c, s = cos(pitch), sin(pitch)  # `rotate`, written out, and its rate
+    turned_x, turned_z = x * c + z * s, -x * s + z * c
+    return (dx * c + dz * s + pitch_rate * turned_z, -dx * s + dz * c - pitch_rate * turned_x,
+            carrier_rate)
+
+
 def centre_rates(nodes: Any, tree: Any, ends: Any, chains: Any, pitch: float, pitch_rate: float,
                  angles: Any, angle_rates: Any) -> list[tuple[float, float, float]]:
     """Per wheel of a side (front, middle, rear): the rate of change of its centre (m/s,
@@ -149,8 +191,8 @@ def centre_rates(nodes: Any, tree: Any, ends: Any, chains: Any, pitch: float, pi
 
     For a planar chain, analytically: each origin rotated by its accumulated angle a
     turns at ȧ, d/dt rotate(o, a) = ȧ·(z', −x') for the rotated (x', z'); the links
-    the wheels share are computed once.  A wheel below a joint about ±x, by a central
-    difference of `_centre_3d`.  Compiled with the contact-angle estimator's update
+    the wheels share are computed once.  A wheel below a joint about ±x, by
+    `_chain_rate`, as analytically.  Compiled with the contact-angle estimator's update
     (its hot path), which hands it arrays; as Python it runs several times faster on
     plain lists (`RatePlan.plain`), which it takes as well: it only indexes and
     unpacks its inputs.
@@ -182,27 +224,13 @@ def centre_rates(nodes: Any, tree: Any, ends: Any, chains: Any, pitch: float, pi
             rate += sign * angle_rates[joint]
         states[k] = (vx, vz, angle, rate)
     out = [(0.0, 0.0, 0.0)] * 3
-    h = 1e-4  # the central difference's time step, s
-    pitch_ahead, pitch_behind = pitch + h * pitch_rate, pitch - h * pitch_rate
     for wheel in range(3):
         end = ends[wheel]
         if end >= 0:
             vx, vz, _, rate = states[end]
             out[wheel] = (vx, vz, rate)
-            continue
-        # below a joint about ±x: a central difference, the chain's joints a time step
-        # ahead and behind (the others are not read)
-        chain = chains[wheel]
-        ahead, behind = list(angles), list(angles)
-        for link in chain:
-            joint = int(link[3])
-            if joint >= 0:
-                ahead[joint] = angles[joint] + h * angle_rates[joint]
-                behind[joint] = angles[joint] - h * angle_rates[joint]
-        xa, za, carrier_ahead = _centre_3d(pitch_ahead, ahead, chain)
-        xb, zb, carrier_behind = _centre_3d(pitch_behind, behind, chain)
-        out[wheel] = ((xa - xb) / (2 * h), (za - zb) / (2 * h),
-                      (carrier_ahead - carrier_behind) / (2 * h))
+        else:  # below a joint about ±x
+            out[wheel] = _chain_rate(pitch, pitch_rate, angles, angle_rates, chains[wheel])
     return out
 
 

@@ -58,7 +58,7 @@ from numpy.typing import NDArray
 
 from smac_gym.rover.geometry import SIDES, WHEEL_ORDER, RoverGeometry, side_wheels
 from smac_gym.rover.jit import HAVE_NUMBA, Compiled
-from smac_gym.rover.kinematics import PlanarKinematics, _centre_3d, centre_rates
+from smac_gym.rover.kinematics import PlanarKinematics, _chain_rate, centre_rates
 from smac_gym.rover.sensors import MAX_JOINT_ANGLE, MAX_PITCH
 
 #: Below this mean rim speed of the wheels (m/s) the rover is at rest: its contact
@@ -85,6 +85,10 @@ START_STD = 0.05
 SLIP_GATE = 0.3
 #: Gauss–Newton iterations per fit, at most.
 ITERATIONS = 8
+#: A fit has converged when its step is shorter than this share of the fastest wheel's
+#: speed: 15 µm/s at the nominal 0.15 m/s, a few thousandths of the fit's own
+#: uncertainty (`WHEEL_SPEED_STD` over six wheels, 4 mm/s).
+TOLERANCE = 1e-4
 #: Pitch and suspension rates beyond this are glitches, rad/s: half a radian in a
 #: 20 Hz tick, over five times the fastest either rover turns on the sharp step and
 #: the random courses (1.8 rad/s at the default noise).
@@ -329,15 +333,16 @@ def _aged(i11: float, i12: float, i22: float, q: float) -> tuple[float, float, f
     return p22 / det, -p12 / det, p11 / det
 
 
-def _fit(used: Any, prior_x: float, prior_z: float, i11: float, i12: float, i22: float,
-         normal_x: float, normal_z: float, axis_weight: float
+def _fit(used: Any, reach: float, prior_x: float, prior_z: float, i11: float, i12: float,
+         i22: float, normal_x: float, normal_z: float, axis_weight: float
          ) -> tuple[bool, float, float, float, float, float]:
     """Gauss–Newton from the prior for the body velocity v that minimizes
 
         Σ_used (|v + ṗ_i| − |rim_i|)² / σ² + (n·v)²·axis_weight + (v − prior)ᵀ I (v − prior),
 
     σ being `WHEEL_SPEED_STD`, n the normal to the body's axis, I the prior's
-    information; ``used`` holds (ṗ_x, ṗ_z, |rim|) per wheel.  Returns whether it
+    information; ``used`` holds (ṗ_x, ṗ_z, |rim|) per wheel, ``reach`` the largest |rim|
+    or `REST_SPEED`, m/s.  Returns whether it
     converged to a finite answer (false where the solve is lost), v, and the
     information at the solution (the normal matrix, the posterior's inverse
     covariance).  The matrix is positive definite (I is), so every step is defined;
@@ -349,11 +354,7 @@ def _fit(used: Any, prior_x: float, prior_z: float, i11: float, i12: float, i22:
     from x·x, numba's, in about one value in a thousand.
     """
     wheel_weight = 1.0 / (WHEEL_SPEED_STD * WHEEL_SPEED_STD)
-    reach = REST_SPEED
-    for _, _, target in used:
-        if target > reach:
-            reach = target
-    tolerance = 1e-6 * reach  # a micrometre per second at walking speed
+    tolerance = TOLERANCE * reach
     vx, vz = prior_x, prior_z
     # the prior's and the axis's information, the same at every step
     base11 = i11 + axis_weight * normal_x * normal_x
@@ -403,13 +404,16 @@ def _solve(used: Any, prior_x: float, prior_z: float, i11: float, i12: float, i2
     is lost, fewer than two wheels are left, or the refit still misses a wheel (no
     rigid motion explains the wheels; slip breaks the model's premise).
     """
-    total = 0.0
+    total, reach = 0.0, REST_SPEED  # the wheels' speeds: their sum, the largest
     for _, _, target in used:
         total += target
+        if target > reach:
+            reach = target
     count = len(used)
     gate = SLIP_GATE * total / count
     for attempt in range(2):  # the fit, and the refit without the slipping wheels
-        fit = _fit(used, prior_x, prior_z, i11, i12, i22, normal_x, normal_z, axis_weight)
+        fit = _fit(used, reach, prior_x, prior_z, i11, i12, i22, normal_x, normal_z,
+                   axis_weight)
         fits, vx, vz = fit[0], fit[1], fit[2]
         if not fits:
             return fit
@@ -423,10 +427,13 @@ def _solve(used: Any, prior_x: float, prior_z: float, i11: float, i12: float, i2
             return fit
         if attempt == 1 or count - slipping < 2:
             return False, vx, vz, fit[3], fit[4], fit[5]
-        used = holding
+        used, reach = holding, REST_SPEED
+        for _, _, target in used:
+            if target > reach:
+                reach = target
     return False, 0.0, 0.0, 0.0, 0.0, 0.0
 
 
 #: The update, compiled with everything it calls (`smac_gym.rover.jit`).
-_update = Compiled(_update, calls=(centre_rates, _centre_3d, _start_speed, _aged, _fit,
+_update = Compiled(_update, calls=(centre_rates, _chain_rate, _start_speed, _aged, _fit,
                                    _solve))

@@ -263,8 +263,8 @@ def test_reversing_reads_the_same_ground():
 
 @pytest.mark.parametrize("rover", ROVERS)
 def test_side_centre_rates_are_the_wheel_centres_derivatives(rover):
-    """`side_centre_rates` (the shared links once, the CRAB's rolling bogie by a central
-    difference) against a finer central difference of `wheel_centre` and `carrier_pitch`."""
+    """`side_centre_rates` (the shared links once, the CRAB's rolling bogie by `_chain_rate`,
+    both analytic) against a fine central difference of `wheel_centre` and `carrier_pitch`."""
     geometry = RoverGeometry.from_urdf(urdf_path(rover))
     kinematics = PlanarKinematics(geometry)
     joints = len(geometry.suspension_joints)
@@ -283,7 +283,7 @@ def test_side_centre_rates_are_the_wheel_centres_derivatives(rover):
                 turn = (kinematics.carrier_pitch(*ahead[:2], side, position)
                         - kinematics.carrier_pitch(*behind[:2], side, position))
                 np.testing.assert_allclose((vx, vz, carrier), (*centre / (2 * h), turn / (2 * h)),
-                                           atol=1e-6)
+                                           atol=1e-8)
                 assert abs(vx) + abs(vz) > 1e-4  # the suspension moves: not a trivial zero
 
 

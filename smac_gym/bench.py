@@ -27,9 +27,11 @@ ratios, machines are noisy):
   tick (its controller); ``crab_contact_angle_update_us`` the same update on
   the CRAB, whose rolling rear bogie needs 3-D kinematics (target ≤ 50 µs);
   ``contact_angle_over_smac_update`` (and ``crab_…``) the update over SMAC's
-  (target ≤ 0.25), SMAC's estimator updated on the same ticks
-  (``paired_smac_update_us``, ``crab_paired_smac_update_us``): paired tick by
-  tick, the machine's speed cancels in the ratio; ``contact_angle_python_update_us``
+  (target ≤ 0.25), SMAC's estimator updated in the same traverses
+  (``paired_smac_update_us``, ``crab_paired_smac_update_us``); each of the three
+  updates is timed on its own third of the ticks, where it runs first after the
+  physics step, interleaved tick by tick, so the machine's speed all but cancels in the
+  ratio; ``contact_angle_python_update_us``
   (and ``crab_…``) the same update run as Python (what runs without numba) on the
   same readings, and its ratios over SMAC's, ``contact_angle_python_over_smac_update``
   and ``crab_…`` (target ≤ 0.25);
@@ -173,8 +175,8 @@ def _time_contact_angles(env_id: str, episodes: int = 3) -> dict[str, float]:
     All three update on every tick, and each is timed on the ticks where it runs first
     after the physics step, which has emptied the CPU's caches, as each does in its own
     policy: they take that place in turn, tick by tick, so each figure is the median of
-    a third of the ticks, and the machine's speed, which changes within a run, cancels
-    in the ratios.  ``control`` is the policy's tick less the two updates in it, timed on
+    a third of the ticks, and the machine's speed, which changes within a run, all but
+    cancels in the ratios.  ``control`` is the policy's tick less the two updates in it, timed on
     the ticks where SMAC's update runs first.
     """
     env = gym.make(env_id, terrain="step")

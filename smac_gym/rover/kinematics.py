@@ -14,8 +14,8 @@ suspension it cannot describe adds its own class with the members of
 `SuspensionKinematics`.
 
 SMAC (`smac_gym.smac`) and the contact-angle estimator (`smac_gym.traction`) both
-read the suspension through this module.  `rotate`, `_centre_3d`, `_chain_rate` and
-`centre_rates` are plain Python that numba can also compile: the
+read the suspension through this module.  `centre_rates` and `_chain_rate` are plain
+Python that numba can also compile: the
 contact-angle estimator's update compiles them with it where numba is installed
 (`smac_gym.rover.jit`).
 """
@@ -117,8 +117,7 @@ def _centre_3d(pitch: float, angles: Any, chain: Any) -> tuple[float, float, flo
     about ±y (a roll about x leaves the pitch unchanged, to first order).
 
     ``chain``'s rows: joint origin x, y, z (m), joint index or -1, about x (true) or y,
-    axis sign.  Plain Python for `PlanarKinematics.wheel_centre`, compiled with the
-    contact-angle estimator's update.
+    axis sign.  Plain Python, for `PlanarKinematics.wheel_centre`.
     """
     x = z = 0.0
     a0, a1, a2, c0, c1, c2 = 1.0, 0.0, 0.0, 0.0, 0.0, 1.0
@@ -148,9 +147,9 @@ def _chain_rate(pitch: float, pitch_rate: float, angles: Any, angle_rates: Any, 
     analytically: `_centre_3d`'s loop differentiated in time, the rotation's rows carried
     with their rates.  Turned by a joint about x, a row's pair (u, w) becomes
     (u', w') = (u cos q + w sin q, w cos q − u sin q) and its rate (u̇, ẇ) becomes
-    (u̇ cos q + ẇ sin q + q̇·w', ẇ cos q − u̇ sin q − q̇·u'); about y likewise, the sine's
-    sign reversed.  The pitch turns the result: d/dt rotate(p, β) = rotate(ṗ, β) +
-    β̇·(z', −x') for the turned (x', z').  Exact where a central difference of
+    (u̇ cos q + ẇ sin q + q̇·w', ẇ cos q − u̇ sin q − q̇·u'); about y likewise with −q
+    for q.  The pitch β turns the result: d/dt rotate(c, β) = rotate(ċ, β) + β̇·(z', −x')
+    for the centre c and its turned (x', z').  Exact where a central difference of
     `_centre_3d` is not, and one pass where that takes two.
     """
     x = z = dx = dz = 0.0
@@ -192,7 +191,7 @@ def centre_rates(nodes: Any, tree: Any, ends: Any, chains: Any, pitch: float, pi
     For a planar chain, analytically: each origin rotated by its accumulated angle a
     turns at ȧ, d/dt rotate(o, a) = ȧ·(z', −x') for the rotated (x', z'); the links
     the wheels share are computed once.  A wheel below a joint about ±x, by
-    `_chain_rate`, as analytically.  Compiled with the contact-angle estimator's update
+    `_chain_rate`, also analytically.  Compiled with the contact-angle estimator's update
     (its hot path), which hands it arrays; as Python it runs several times faster on
     plain lists (`RatePlan.plain`), which it takes as well: it only indexes and
     unpacks its inputs.

@@ -85,9 +85,9 @@ START_STD = 0.05
 SLIP_GATE = 0.3
 #: Gauss–Newton iterations per fit, at most.
 ITERATIONS = 8
-#: A fit has converged when its step is shorter than this share of the fastest wheel's
-#: speed: 15 µm/s at the nominal 0.15 m/s, a few thousandths of the fit's own
-#: uncertainty (`WHEEL_SPEED_STD` over six wheels, 4 mm/s).
+#: A fit has converged when its step's |δx| + |δz| is under this share of the fastest
+#: wheel's speed (or `REST_SPEED`): 15 µm/s at the nominal 0.15 m/s, a few thousandths
+#: of the fit's own uncertainty (`WHEEL_SPEED_STD` over six wheels, 4 mm/s).
 TOLERANCE = 1e-4
 #: Pitch and suspension rates beyond this are glitches, rad/s: half a radian in a
 #: 20 Hz tick, over five times the fastest either rover turns on the sharp step and

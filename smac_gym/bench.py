@@ -187,20 +187,21 @@ def _time_contact_angles(env_id: str, episodes: int = 3) -> dict[str, float]:
                                    compiled=False)
     estimator_update = estimator.update
     updates, controls, pythons, smacs = [], [], [], []
-    first = ["smac"]  # which update runs first after this tick's physics step
-    inside = [0.0]  # s, the two updates' time in this tick's policy
+    first = "smac"  # which update runs first after this tick's physics step
+    inside = 0.0  # s, the two updates' time in this tick's policy
 
     def timed_update(*args: Any) -> Any:
+        nonlocal inside
         order = (shadow.update, estimator_update)
-        if first[0] == "compiled":
+        if first == "compiled":
             order = order[::-1]
-        inside[0] = 0.0
+        inside = 0.0
         for update in order:
             start = time.perf_counter()
             update(*args)
             elapsed = time.perf_counter() - start
-            inside[0] += elapsed
-            if update is order[0] and first[0] != "smac":
+            inside += elapsed
+            if update is order[0] and first != "smac":
                 (updates if update is estimator_update else pythons).append(elapsed)
         return estimator.contact_angles
 
@@ -210,15 +211,15 @@ def _time_contact_angles(env_id: str, episodes: int = 3) -> dict[str, float]:
         observation, _ = env.reset(seed=seed)
         smac.reset(observation)
         while True:
-            first[0] = ("python", "compiled", "smac")[tick % 3]
+            first = ("python", "compiled", "smac")[tick % 3]
             tick += 1
-            if first[0] == "smac":
+            if first == "smac":
                 start = time.perf_counter()
                 smac.estimator.update(observation)
                 middle = time.perf_counter()
                 action, _ = policy.predict(observation)
                 smacs.append(middle - start)
-                controls.append(time.perf_counter() - middle - inside[0])
+                controls.append(time.perf_counter() - middle - inside)
             else:
                 action, _ = policy.predict(observation)
                 smac.estimator.update(observation)

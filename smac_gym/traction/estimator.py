@@ -333,16 +333,15 @@ def _aged(i11: float, i12: float, i22: float, q: float) -> tuple[float, float, f
     return p22 / det, -p12 / det, p11 / det
 
 
-def _fit(used: Any, reach: float, prior_x: float, prior_z: float, i11: float, i12: float,
-         i22: float, normal_x: float, normal_z: float, axis_weight: float
+def _fit(used: Any, prior_x: float, prior_z: float, i11: float, i12: float, i22: float,
+         normal_x: float, normal_z: float, axis_weight: float
          ) -> tuple[bool, float, float, float, float, float]:
     """Gauss–Newton from the prior for the body velocity v that minimizes
 
         Σ_used (|v + ṗ_i| − |rim_i|)² / σ² + (n·v)²·axis_weight + (v − prior)ᵀ I (v − prior),
 
     σ being `WHEEL_SPEED_STD`, n the normal to the body's axis, I the prior's
-    information; ``used`` holds (ṗ_x, ṗ_z, |rim|) per wheel, ``reach`` the largest |rim|
-    or `REST_SPEED`, m/s.  Returns whether it
+    information; ``used`` holds (ṗ_x, ṗ_z, |rim|) per wheel.  Returns whether it
     converged to a finite answer (false where the solve is lost), v, and the
     information at the solution (the normal matrix, the posterior's inverse
     covariance).  The matrix is positive definite (I is), so every step is defined;
@@ -354,6 +353,10 @@ def _fit(used: Any, reach: float, prior_x: float, prior_z: float, i11: float, i1
     from x·x, numba's, in about one value in a thousand.
     """
     wheel_weight = 1.0 / (WHEEL_SPEED_STD * WHEEL_SPEED_STD)
+    reach = REST_SPEED  # m/s, the fastest wheel's speed: the trust region, the tolerance's scale
+    for _, _, target in used:
+        if target > reach:
+            reach = target
     tolerance = TOLERANCE * reach
     vx, vz = prior_x, prior_z
     # the prior's and the axis's information, the same at every step
@@ -404,16 +407,13 @@ def _solve(used: Any, prior_x: float, prior_z: float, i11: float, i12: float, i2
     is lost, fewer than two wheels are left, or the refit still misses a wheel (no
     rigid motion explains the wheels; slip breaks the model's premise).
     """
-    total, reach = 0.0, REST_SPEED  # the wheels' speeds: their sum, the largest
+    total = 0.0
     for _, _, target in used:
         total += target
-        if target > reach:
-            reach = target
     count = len(used)
     gate = SLIP_GATE * total / count
     for attempt in range(2):  # the fit, and the refit without the slipping wheels
-        fit = _fit(used, reach, prior_x, prior_z, i11, i12, i22, normal_x, normal_z,
-                   axis_weight)
+        fit = _fit(used, prior_x, prior_z, i11, i12, i22, normal_x, normal_z, axis_weight)
         fits, vx, vz = fit[0], fit[1], fit[2]
         if not fits:
             return fit
@@ -427,10 +427,7 @@ def _solve(used: Any, prior_x: float, prior_z: float, i11: float, i12: float, i2
             return fit
         if attempt == 1 or count - slipping < 2:
             return False, vx, vz, fit[3], fit[4], fit[5]
-        used, reach = holding, REST_SPEED
-        for _, _, target in used:
-            if target > reach:
-                reach = target
+        used = holding
     return False, 0.0, 0.0, 0.0, 0.0, 0.0
 
 

@@ -51,6 +51,13 @@ def truth(kinematics, t, joints, h=1e-6, off_axis=0.0):
     return (pitch, pitch_rate, angles, angle_rates, motors), angles_true
 
 
+def rocker_bogie_estimator():
+    """The rocker-bogie's kinematics, a fresh estimator at 20 Hz and its joint count."""
+    geometry = RoverGeometry.from_urdf(urdf_path("rocker_bogie"))
+    return (PlanarKinematics(geometry), ContactAngleEstimator(geometry, 0.05),
+            len(geometry.suspension_joints))
+
+
 @pytest.mark.parametrize("rover", ROVERS)
 def test_exact_kinematics_give_the_contact_angles_to_half_a_degree(rover):
     geometry = RoverGeometry.from_urdf(urdf_path(rover))
@@ -120,9 +127,7 @@ def test_a_pitch_a_hair_from_45_degrees_reads_the_slope():
     ({"angle_rate": -math.inf}, "suspension"), ({"angle_rate": 50.0}, "suspension"),
 ])
 def test_an_impossible_attitude_or_suspension_reading_drops_the_tick(fault, dropped):
-    geometry = RoverGeometry.from_urdf(urdf_path("rocker_bogie"))
-    kinematics, estimator = PlanarKinematics(geometry), ContactAngleEstimator(geometry, 0.05)
-    joints = len(geometry.suspension_joints)
+    kinematics, estimator, joints = rocker_bogie_estimator()
     for t in np.arange(0.0, 1.0, 0.05):
         estimator.update(*truth(kinematics, t, joints)[0])
     before = estimator.contact_angles.copy()
@@ -181,9 +186,7 @@ def test_a_lost_solve_is_reported_as_not_fitting():
 
 
 def test_at_rest_the_last_estimate_is_held():
-    geometry = RoverGeometry.from_urdf(urdf_path("rocker_bogie"))
-    kinematics, estimator = PlanarKinematics(geometry), ContactAngleEstimator(geometry, 0.05)
-    joints = len(geometry.suspension_joints)
+    kinematics, estimator, joints = rocker_bogie_estimator()
     readings, expected = truth(kinematics, 1.0, joints)
     before = estimator.update(*readings).copy()
     pitch, _, angles, _, _ = readings
@@ -194,16 +197,14 @@ def test_at_rest_the_last_estimate_is_held():
 def test_below_a_fifth_of_the_nominal_speed_the_estimate_is_held():
     """The last slow ticks of a stop read noise (each wheel's error is a larger share of a
     slower mean): under 0.03 m/s of mean rim speed they are not used."""
-    geometry = RoverGeometry.from_urdf(urdf_path("rocker_bogie"))
-    kinematics, estimator = PlanarKinematics(geometry), ContactAngleEstimator(geometry, 0.05)
-    joints = len(geometry.suspension_joints)
+    kinematics, estimator, joints = rocker_bogie_estimator()
     readings, _ = truth(kinematics, 1.0, joints)
     before = estimator.update(*readings).copy()
     pitch, _, angles, _, _ = readings
     noise = np.random.default_rng(3)
     for _ in range(5):  # 0.02 m/s, with the suspension rates' noise
         after = estimator.update(pitch, 0.0, angles, noise.normal(0.0, 0.05, joints),
-                                 np.full(6, 0.02 / geometry.wheel_radius))
+                                 np.full(6, 0.02 / estimator.radius))
     np.testing.assert_array_equal(after, before)
 
 
@@ -233,9 +234,7 @@ def test_level_ground_with_a_still_suspension_reads_level():
 
 
 def test_a_slipping_wheels_speed_does_not_spoil_the_estimate():
-    geometry = RoverGeometry.from_urdf(urdf_path("rocker_bogie"))
-    kinematics, estimator = PlanarKinematics(geometry), ContactAngleEstimator(geometry, 0.05)
-    joints = len(geometry.suspension_joints)
+    kinematics, estimator, joints = rocker_bogie_estimator()
     left = [WHEEL_ORDER.index(f"{p}_left") for p in WHEEL_POSITIONS]
     for t in np.arange(0.0, 1.0, 0.05):
         estimator.update(*truth(kinematics, t, joints)[0])

@@ -14,8 +14,8 @@ suspension it cannot describe adds its own class with the members of
 `SuspensionKinematics`.
 
 SMAC (`smac_gym.smac`) and the contact-angle estimator (`smac_gym.traction`) both
-read the suspension through this module.  `centre_rates` and `_chain_rate` are plain
-Python that numba can also compile: the
+read the suspension through this module.  `centre_rates`, `_chain_rate` and
+`_rolled_rate` are plain Python that numba can also compile: the
 contact-angle estimator's update compiles them with it where numba is installed
 (`smac_gym.rover.jit`).
 """
@@ -90,17 +90,24 @@ class RatePlan(NamedTuple):
             joint about ±x.
         chains: (3, m, 6) the 3-D chains of the wheels below a joint about ±x (the rows
             `centre_3d` takes), padded with rows that change nothing (no offset, no joint).
+        rolled: (3, 6) per wheel hung from the body by one joint about ±x and nothing else
+            (the CRAB's rolling bogie), the `_rolled_rate` row: the wheel's x (m: the
+            joint's origin x plus the wheel's offset x), the joint's origin z (m), its
+            index (-1: not such a wheel), its axis sign, the wheel's offset y and z from
+            the joint (m).
     """
 
     nodes: NDArray[np.float64]
     tree: NDArray[np.int64]
     ends: NDArray[np.int64]
     chains: NDArray[np.float64]
+    rolled: NDArray[np.float64]
 
-    def plain(self) -> tuple[list[Any], list[Any], list[int], list[Any]]:
+    def plain(self) -> tuple[list[Any], list[Any], list[int], list[Any], list[Any]]:
         """The same as nested lists of floats and ints: what `centre_rates` reads fastest as
         Python, where indexing an array costs several times a list's."""
-        return self.nodes.tolist(), self.tree.tolist(), self.ends.tolist(), self.chains.tolist()
+        return (self.nodes.tolist(), self.tree.tolist(), self.ends.tolist(),
+                self.chains.tolist(), self.rolled.tolist())
 
 
 def centre_3d(pitch: float, angles: Sequence[float], chain: Sequence[Sequence[float]]) -> Vec2:
@@ -183,21 +190,46 @@ def _chain_rate(pitch: float, pitch_rate: float, angles: Any, angle_rates: Any, 
             carrier_rate)
 
 
-def centre_rates(nodes: Any, tree: Any, ends: Any, chains: Any, pitch: float, pitch_rate: float,
-                 angles: Any, angle_rates: Any) -> list[tuple[float, float, float]]:
+def _rolled_rate(pitch: float, pitch_rate: float, angles: Any, angle_rates: Any, link: Any
+                 ) -> tuple[float, float, float]:
+    """`_chain_rate` of a wheel hung from the body by one joint about ±x and nothing
+    else (the CRAB's rolling bogie), from its `RatePlan.rolled` row ``link``: the same
+    operations less those on the rotation's entries that stay 0 or 1 there, so the
+    same value to the bit (a zero's sign aside) in about a third of the time.
+
+    Turned by the roll q, the wheel's offset (y, z) from the joint leaves x alone and
+    adds sin q·y + cos q·z to z, at the rate q̇·(cos q·y − sin q·z); the pitch turns
+    the sum as in `_chain_rate`.
+    """
+    x, z, joint, sign, oy, oz = link
+    index = int(joint)
+    q, rate = sign * angles[index], sign * angle_rates[index]
+    cq, sq = cos(q), sin(q)
+    z += sq * oy + cq * oz
+    dz = (rate * cq) * oy + (-(rate * sq)) * oz
+    c, s = cos(pitch), sin(pitch)  # `rotate`, written out, and its rate
+    turned_x, turned_z = x * c + z * s, -x * s + z * c
+    return dz * s + pitch_rate * turned_z, dz * c - pitch_rate * turned_x, pitch_rate
+
+
+def centre_rates(nodes: Any, tree: Any, ends: Any, chains: Any, rolled: Any, pitch: float,
+                 pitch_rate: float, angles: Any, angle_rates: Any
+                 ) -> list[tuple[float, float, float]]:
     """Per wheel of a side (front, middle, rear): the rate of change of its centre (m/s,
     x and z) and of the pitch of the link it turns on (rad/s).
 
     For a planar chain, analytically: each origin rotated by its accumulated angle a
     turns at ȧ, d/dt rotate(o, a) = ȧ·(z', −x') for the rotated (x', z'); the links
     the wheels share are computed once.  A wheel below a joint about ±x, by
-    `_chain_rate`, also analytically.  Compiled with the contact-angle estimator's update
+    `_chain_rate`, also analytically, or by `_rolled_rate` where one joint alone hangs
+    it from the body.  Compiled with the contact-angle estimator's update
     (its hot path), which hands it arrays; as Python it runs several times faster on
     plain lists (`RatePlan.plain`), which it takes as well: it only indexes and
     unpacks its inputs.
 
     Args:
-        nodes, tree, ends, chains: the side's `RatePlan` (arrays, or its `plain` lists).
+        nodes, tree, ends, chains, rolled: the side's `RatePlan` (arrays, or its `plain`
+            lists).
         pitch: body pitch, rad (positive nose down).
         pitch_rate: its rate, rad/s.
         angles: suspension angles, rad, in ``geometry.suspension_joints`` order.
@@ -228,7 +260,9 @@ def centre_rates(nodes: Any, tree: Any, ends: Any, chains: Any, pitch: float, pi
         if end >= 0:
             vx, vz, _, rate = states[end]
             out[wheel] = (vx, vz, rate)
-        else:  # below a joint about ±x
+        elif rolled[wheel][2] >= 0:  # hung from the body by one joint about ±x
+            out[wheel] = _rolled_rate(pitch, pitch_rate, angles, angle_rates, rolled[wheel])
+        else:  # below a joint about ±x, and others
             out[wheel] = _chain_rate(pitch, pitch_rate, angles, angle_rates, chains[wheel])
     return out
 
@@ -309,12 +343,17 @@ class PlanarKinematics:
             ends.append(parent)
         padded = np.zeros((len(WHEEL_POSITIONS), max(map(len, chains)) or 1, 6))
         padded[:, :, 3] = -1  # no joint
-        for rows, chain_3d in zip(padded, chains, strict=True):
+        rolled = np.zeros((len(WHEEL_POSITIONS), 6))
+        rolled[:, 2] = -1  # not hung by one joint about ±x
+        for rows, row, chain_3d in zip(padded, rolled, chains, strict=True):
             if chain_3d:
                 rows[:len(chain_3d)] = chain_3d
+            if len(chain_3d) == 2 and chain_3d[0][4] and chain_3d[1][3] < 0:
+                (x, _, z, joint, _, sign), (offset_x, oy, oz, _, _, _) = chain_3d
+                row[:] = x + offset_x, z, joint, sign, oy, oz
         return RatePlan(np.array(nodes, dtype=np.float64).reshape(-1, 3),
                         np.array(tree, dtype=np.int64).reshape(-1, 2),
-                        np.array(ends, dtype=np.int64), padded)
+                        np.array(ends, dtype=np.int64), padded, rolled)
 
     def wheel_centre(self, pitch: float, angles: Sequence[float], side: str, position: str) -> Vec2:
         """World-aligned (x, z) of a wheel centre relative to the body origin, m."""

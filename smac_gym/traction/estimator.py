@@ -58,7 +58,7 @@ from numpy.typing import NDArray
 
 from smac_gym.rover.geometry import SIDES, WHEEL_ORDER, RoverGeometry, side_wheels
 from smac_gym.rover.jit import HAVE_NUMBA, Compiled
-from smac_gym.rover.kinematics import PlanarKinematics, _chain_rate, centre_rates
+from smac_gym.rover.kinematics import PlanarKinematics, _chain_rate, _rolled_rate, centre_rates
 from smac_gym.rover.sensors import MAX_JOINT_ANGLE, MAX_PITCH
 
 #: Below this mean rim speed of the wheels (m/s) the rover is at rest: its contact
@@ -145,13 +145,14 @@ class ContactAngleEstimator:
         plans = [self.kinematics.rate_plans[side] for side in SIDES]
         count = max(len(plan.nodes) for plan in plans)
         spare = [0.0, 0.0, 0.0], [-1, -1]  # a node on the body, no joint: unused
-        self._plan: tuple[Any, Any, Any, Any] = (
+        self._plan: tuple[Any, Any, Any, Any, Any] = (
             np.stack([np.vstack([plan.nodes] + [spare[0]] * (count - len(plan.nodes)))
                       for plan in plans]),
             np.stack([np.vstack([plan.tree] + [spare[1]] * (count - len(plan.tree)))
                       for plan in plans]),
             np.stack([plan.ends for plan in plans]),
-            np.stack([plan.chains for plan in plans]))
+            np.stack([plan.chains for plan in plans]),
+            np.stack([plan.rolled for plan in plans]))
         if not self.compiled:
             self._plan = tuple(part.tolist() for part in self._plan)  # type: ignore[assignment]
         self._run = _update if self.compiled else _update.py_func
@@ -226,7 +227,7 @@ _DROPPED = tuple(tuple(name for bit, name in ((ATTITUDE, "attitude"), (SUSPENSIO
                  for code in range(8))
 
 
-def _update(nodes: Any, tree: Any, ends: Any, chains: Any, radius: float, dt: float,
+def _update(nodes: Any, tree: Any, ends: Any, chains: Any, rolled: Any, radius: float, dt: float,
             max_motor_speed: float, pitch: float, pitch_rate: float, angles: Any,
             angle_rates: Any, motors: Any, state: Any, contact_angles: Any) -> int:
     """`ContactAngleEstimator.update`: ``contact_angles`` (rad) and the filter's
@@ -252,10 +253,10 @@ def _update(nodes: Any, tree: Any, ends: Any, chains: Any, radius: float, dt: fl
         return outcome  # the tick is dropped: the last estimate stands
     # per wheel (`WHEEL_ORDER`: the left side's, then the right's): its centre's rate
     # relative to the body (x, z) and its carrier's pitch rate
-    rates = centre_rates(nodes[0], tree[0], ends[0], chains[0], pitch, pitch_rate, angles,
-                         angle_rates)
-    rates.extend(centre_rates(nodes[1], tree[1], ends[1], chains[1], pitch, pitch_rate, angles,
-                              angle_rates))
+    rates = centre_rates(nodes[0], tree[0], ends[0], chains[0], rolled[0], pitch, pitch_rate,
+                         angles, angle_rates)
+    rates.extend(centre_rates(nodes[1], tree[1], ends[1], chains[1], rolled[1], pitch,
+                              pitch_rate, angles, angle_rates))
     # the used wheels' rim speeds relative to the ground: motor plus carrier (a pitch-down
     # turn of the carrier rolls the wheel forward, as the motor's positive turn does)
     used = [(0.0, 0.0, 0.0)] * 0  # per used wheel: its centre's rate (x, z), |rim speed|
@@ -432,5 +433,5 @@ def _solve(used: Any, prior_x: float, prior_z: float, i11: float, i12: float, i2
 
 
 #: The update, compiled with everything it calls (`smac_gym.rover.jit`).
-_update = Compiled(_update, calls=(centre_rates, _chain_rate, _start_speed, _aged, _fit,
-                                   _solve))
+_update = Compiled(_update, calls=(centre_rates, _chain_rate, _rolled_rate, _start_speed,
+                                   _aged, _fit, _solve))

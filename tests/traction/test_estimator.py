@@ -12,7 +12,7 @@ import pytest
 from smac_gym.rover.assets import urdf_path
 from smac_gym.rover.geometry import SIDES, WHEEL_ORDER, WHEEL_POSITIONS, RoverGeometry
 from smac_gym.rover.jit import HAVE_NUMBA
-from smac_gym.rover.kinematics import PlanarKinematics
+from smac_gym.rover.kinematics import PlanarKinematics, _chain_rate, _rolled_rate
 from smac_gym.traction import estimator as estimator_module
 from smac_gym.traction.estimator import ContactAngleEstimator
 
@@ -262,7 +262,7 @@ def test_reversing_reads_the_same_ground():
 
 @pytest.mark.parametrize("rover", ROVERS)
 def test_side_centre_rates_are_the_wheel_centres_derivatives(rover):
-    """`side_centre_rates` (the shared links once, the CRAB's rolling bogie by `_chain_rate`,
+    """`side_centre_rates` (the shared links once, the CRAB's rolling bogie by `_rolled_rate`,
     both analytic) against a fine central difference of `wheel_centre` and `carrier_pitch`."""
     geometry = RoverGeometry.from_urdf(urdf_path(rover))
     kinematics = PlanarKinematics(geometry)
@@ -284,6 +284,27 @@ def test_side_centre_rates_are_the_wheel_centres_derivatives(rover):
                 np.testing.assert_allclose((vx, vz, carrier), (*centre / (2 * h), turn / (2 * h)),
                                            atol=1e-8)
                 assert abs(vx) + abs(vz) > 1e-4  # the suspension moves: not a trivial zero
+
+
+def test_the_rolling_bogies_shortcut_is_the_general_chain_rate_to_the_bit():
+    """`_rolled_rate` (the CRAB's rear wheels, hung by one joint about x) against
+    `_chain_rate` on the same wheels' full chains: the same value, to the bit, on random
+    readings (the shortcut drops only operations on entries that stay 0 or 1)."""
+    noise = np.random.default_rng(0)
+    for rover, hung in (("rocker_bogie", 0), ("crab", 2)):
+        kinematics = PlanarKinematics(RoverGeometry.from_urdf(urdf_path(rover)))
+        joints = len(kinematics.geometry.suspension_joints)
+        rows = [(plan.rolled[w].tolist(), plan.chains[w].tolist())
+                for plan in kinematics.rate_plans.values() for w in range(3)
+                if plan.rolled[w][2] >= 0]
+        assert len(rows) == hung
+        for _ in range(2000):
+            pitch, pitch_rate = noise.uniform(-0.7, 0.7), noise.uniform(-3.0, 3.0)
+            angles = noise.uniform(-0.6, 0.6, joints).tolist()
+            angle_rates = noise.uniform(-3.0, 3.0, joints).tolist()
+            for link, chain in rows:
+                assert (_rolled_rate(pitch, pitch_rate, angles, angle_rates, link)
+                        == _chain_rate(pitch, pitch_rate, angles, angle_rates, chain))
 
 
 @pytest.mark.parametrize("rover", ROVERS)

@@ -1,0 +1,34 @@
+"""baselines/slip_floor.py: rigid ground's slip as the launch, the net slip and the fight."""
+
+import importlib.util
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from smac_gym.evaluation.metrics import slip_per_meter
+from tests.helpers import ROOT
+
+spec = importlib.util.spec_from_file_location("slip_floor", ROOT / "baselines" / "slip_floor.py")
+slip_floor = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(slip_floor)
+
+
+def test_the_parts_add_up_to_the_evaluations_slip_per_metre():
+    slips = np.array([[0.3, 0.0, 0.0, 0.3, 0.0, 0.0],       # the launch
+                      [-0.1, -0.2, -0.1, -0.3, -0.1, 0.0],  # all one way: all net
+                      [0.1, -0.2, 0.1, -0.3, 0.2, 0.1]])    # 0.0 net: all fight
+    parts = slip_floor.split_slip(slips, 0.05, 2.0)
+    infos = [{"slip_velocity": row, "distance_travelled": 2.0} for row in slips]
+    assert parts["total"] == pytest.approx(slip_per_meter(infos, 0.05), rel=1e-12)
+    assert parts["launch"] == pytest.approx(0.6 * 0.05 / 2.0)
+    assert parts["net"] == pytest.approx(0.8 * 0.05 / 2.0)
+    assert parts["fight"] == pytest.approx(1.0 * 0.05 / 2.0)
+
+
+def test_on_flat_ground_the_slip_is_the_launch_and_the_net_not_a_fight():
+    env = gym.make("smac_gym/RockerBogie-v0", terrain="flat", friction="high")
+    parts = slip_floor.episode(env, "uniform", seed=0)
+    env.close()
+    assert parts["launch"] > 0.2 * parts["total"]  # spinning up from rest
+    assert parts["net"] > 5.0 * parts["fight"]  # the wheels slip together

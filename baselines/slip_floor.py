@@ -11,11 +11,10 @@ ticks, over the distance travelled) is split three ways:
 * **launch**: the first control tick's, when the wheels spin up from rest; every
   policy here commands the nominal speed on that tick;
 * **net**: after it, the six wheels' slips summed with their signs, tick by tick
-  (|Σ slip|·dt over the distance): the slip the wheels have in common.  Turning
-  every wheel faster or slower together changes the body's speed with them, so no
-  sharing of speeds among the wheels removes it;
-* **fight**: what is left, the wheels slipping against each other: the part a
-  policy's sharing of speeds moves.
+  (|Σ slip|·dt over the distance): the slip the wheels have in common.  On flat
+  ground, where every centre moves with the body, turning every wheel faster or
+  slower together changes the body's speed with them, so no policy moves it;
+* **fight**: what is left, the wheels slipping against each other.
 
 The question it answers (issue 32): how far below uniform speed's slip any
 wheel-speed policy can go on this physics.  Writes ``summary.md`` (the table,

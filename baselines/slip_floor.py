@@ -8,15 +8,17 @@ one episode per seed, and each episode's slip per metre (``slip_per_meter`` of
 `smac_gym.evaluation.metrics`: Σ |slip velocity|·dt over the six wheels and the
 ticks, over the distance travelled) is split three ways:
 
-* **launch**: the first control tick's, when the wheels spin up from rest; every
-  policy here commands the nominal speed on that tick;
+* **launch**: the first control tick's, when the wheels spin up from rest (what
+  spin-up lasts past it counts below); every policy here commands the nominal speed
+  on that tick;
 * **net**: after it, the six wheels' slips summed with their signs, tick by tick
   (|Σ slip|·dt over the distance): the slip the wheels have in common.  On flat
   ground, where every centre moves with the body, turning every wheel faster or
-  slower together changes the body's speed with them, so no policy moves it;
+  slower together changes the body's speed with them, and none of these policies
+  moves it;
 * **fight**: what is left, the wheels slipping against each other.
 
-The question it answers (issue 32): how far below uniform speed's slip any
+The question it helps answer (issue 32): how far below uniform speed's slip a
 wheel-speed policy can go on this physics.  Writes ``summary.md`` (the table,
 embedded in docs/traction.md), ``slip_floor.json`` (every episode's figures) and
 ``run.json`` into ``--out``; prints the table.
@@ -54,11 +56,12 @@ def split_slip(slips: np.ndarray, dt: float, distance: float) -> dict[str, float
         dt: the control tick, s.
         distance: the distance travelled, m.
     """
-    scale = dt / distance
-    total = float(np.abs(slips).sum()) * scale
-    launch = float(np.abs(slips[0]).sum()) * scale
-    net = float(np.abs(slips[1:].sum(axis=1)).sum()) * scale  # at most the rest's total
-    return {"total": total, "launch": launch, "net": net, "fight": total - launch - net}
+    scale = dt / max(distance, 1e-9)
+    each, together = np.abs(slips).sum(axis=1), np.abs(slips.sum(axis=1))  # per tick
+    # tick by tick, Σ|s| − |Σ s| ≥ 0 exactly (the same order of additions): no fight < 0
+    return {"total": float(each.sum()) * scale, "launch": float(each[0]) * scale,
+            "net": float(together[1:].sum()) * scale,
+            "fight": float((each[1:] - together[1:]).sum()) * scale}
 
 
 def episode(env: gym.Env, policy_name: str, seed: int) -> dict[str, float]:

@@ -32,3 +32,12 @@ def test_on_flat_ground_the_slip_is_the_launch_and_the_net_not_a_fight():
     env.close()
     assert parts["launch"] > 0.2 * parts["total"]  # spinning up from rest
     assert parts["net"] > 5.0 * parts["fight"]  # the wheels slip together
+
+
+def test_wheels_slipping_one_way_never_fight_below_zero():
+    """The fight is Σ|s| − |Σ s| tick by tick, not the total less the other parts, whose
+    rounding left it at −1e-19 where every wheel slips one way."""
+    noise = np.random.default_rng(0)
+    for _ in range(500):
+        slips = -noise.uniform(0.0, 1e-4, (40, 6))
+        assert slip_floor.split_slip(slips, 0.05, 1.5)["fight"] >= 0.0

@@ -94,6 +94,7 @@ from smac_gym.evaluation.summary import (
 from smac_gym.policies.learned import rl_models
 from smac_gym.policies.registry import LEARNED, POLICIES, VARIANTS
 from smac_gym.rover.ground import GROUND_PRESETS, Ground
+from smac_gym.rover.sensors import MAX_NOISE_SCALE
 from smac_gym.rover.state import GRAVITIES, gravity_of
 from smac_gym.rover.terrain import PRESETS
 
@@ -166,6 +167,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                         help="a process pool on this machine, or Ray (the ray extra)")
     parser.add_argument("--gravity", default="earth",
                         help=f"{', '.join(GRAVITIES)} or a number in m/s² (every episode)")
+    parser.add_argument("--sensor-noise", type=float, default=1.0,
+                        help="scale of every sensor's noise, bias and quantization (0: exact "
+                             f"readings; at most {MAX_NOISE_SCALE:g}; every episode)")
     parser.add_argument("--address", help="with --backend ray: a running Ray cluster's address "
                         "(ray start --head prints it); default: start a local Ray")
     args = parser.parse_args(argv)
@@ -176,6 +180,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         gravity_of(args.gravity)
     except (ValueError, TypeError) as error:
         parser.error(f"--gravity: {error}")
+    if not 0.0 <= args.sensor_noise <= MAX_NOISE_SCALE:  # NaN fails too
+        parser.error(f"--sensor-noise must be in [0, {MAX_NOISE_SCALE:g}], got "
+                     f"{args.sensor_noise}")
     checks = (("rover", args.rovers, ROVERS),
               ("policy", args.policies, [*POLICIES, *VARIANTS, *LEARNED]),
               ("terrain", args.terrains or [], PRESETS))
@@ -401,7 +408,7 @@ def _run(task: Task, args: argparse.Namespace) -> tuple[list[dict[str, Any]], Tr
     (policy, terrain, friction, rover), seeds = task
     model = model_folder(args, policy, rover) if policy in LEARNED else None
     return run_seeds(policy, terrain, friction, seeds, trace=seeds[0] == args.seed, rover=rover,
-                     model=model, gravity=args.gravity)
+                     model=model, gravity=args.gravity, sensor_noise=args.sensor_noise)
 
 
 def _run_task(work: tuple[Task, argparse.Namespace]) -> tuple[Task, Any]:

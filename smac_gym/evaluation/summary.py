@@ -90,9 +90,11 @@ def _ci(values: list[float]) -> float | None:
 def run_seeds(
     policy_name: str, terrain: str, friction: str, seeds: Sequence[int], trace: bool = False,
     rover: str = "rocker_bogie", model: str | Path | None = None, gravity: str | float = "earth",
+    sensor_noise: float = 1.0,
 ) -> tuple[list[dict[str, Any]], Trace | None]:
     """Episodes of one policy on one course with one rover, one per seed, in one env
-    (``gravity`` as ``gym.make`` takes it).
+    (``gravity`` and ``sensor_noise`` as ``gym.make`` takes them; a seed's ground is the
+    same at every noise).
 
     Returns each episode's ``seed`` and metrics, in the order of ``seeds``, and with
     ``trace`` the trace of the first.  An episode depends only on its (policy,
@@ -100,7 +102,8 @@ def run_seeds(
     machines) and `summarize`'d together.
     """
     env = gym.make(ROVERS[rover], terrain=terrain, friction=ground_spec(friction),
-                   gravity=gravity, extra_sensors=policy_sensors(policy_name))
+                   gravity=gravity, sensor_noise=sensor_noise,
+                   extra_sensors=policy_sensors(policy_name))
     policy = make_policy(policy_name, env, model)
     recorded = Trace(policy_name, terrain, friction, env.unwrapped.dt) if trace else None
     results = [{"seed": seed, **run_episode(env, policy, seed, recorded if k == 0 else None)}

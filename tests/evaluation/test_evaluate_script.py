@@ -68,7 +68,9 @@ def test_tiny_run_writes_every_output(tmp_path):
                                            (["--courses", "hill:ice"], "unknown friction"),
                                            (["--courses", "paper", "--terrains", "hill"],
                                             "replaces"),
-                                           (["--gravity", "pluto"], "valid: earth, mars")])
+                                           (["--gravity", "pluto"], "valid: earth, mars"),
+                                           (["--sensor-noise", "-1"], "must be in [0, 1000]"),
+                                           (["--sensor-noise", "nan"], "must be in [0, 1000]")])
 def test_bad_names_are_refused(args, message):
     result = run(*args)
     assert result.returncode == 2 and message in result.stderr

@@ -1,3 +1,4 @@
+import gymnasium as gym
 import numpy as np
 import pytest
 
@@ -144,3 +145,25 @@ def test_a_path_travelled_is_ordered_along_x():
     centres = np.array([[0.0, 0, 0.08], [0.2, 0, 0.09], [0.1, 0, 0.085], [0.3, 0, 0.1]])
     x, z = metrics.travelled_path(centres)
     assert list(x) == [0.0, 0.1, 0.2, 0.3] and list(z) == [0.08, 0.085, 0.09, 0.1]
+
+
+def test_exact_sensors_estimate_the_contact_angles_better_on_the_same_ground():
+    from smac_gym.evaluation.summary import run_seeds
+
+    (exact,), _ = run_seeds("contact_angle", "hill", "high", [0], sensor_noise=0.0)
+    (noisy,), _ = run_seeds("contact_angle", "hill", "high", [0])
+    assert exact["contact_angle_rmse_deg"] < noisy["contact_angle_rmse_deg"]
+
+
+def test_a_seed_draws_the_same_random_course_and_start_at_every_sensor_noise():
+    """What lets runs at different ``--sensor-noise`` be compared seed by seed."""
+    grounds = []
+    for noise in (0.0, 1.0, 3.0):
+        env = gym.make("smac_gym/Crab-v0", terrain="random", sensor_noise=noise)
+        _, info = env.reset(seed=5)
+        terrain = env.unwrapped.terrain
+        grounds.append((terrain.z_left, terrain.z_right, info["base_position"]))
+        env.close()
+    for ground in grounds[1:]:
+        for drawn, first in zip(ground, grounds[0], strict=True):
+            np.testing.assert_array_equal(drawn, first)

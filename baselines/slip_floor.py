@@ -113,14 +113,10 @@ def summary(rows: list[dict[str, Any]], seeds: int) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--rovers", nargs="+", default=list(ROVERS),
-                        help=f"rovers, from: {', '.join(ROVERS)}")
+    parser.add_argument("--rovers", nargs="+", default=list(ROVERS), choices=list(ROVERS))
     parser.add_argument("--seeds", type=int, default=12, help="episodes per cell")
     parser.add_argument("--out", type=Path, default=Path("runs/slip_floor"))
     args = parser.parse_args(argv)
-    for rover in args.rovers:
-        if rover not in ROVERS:
-            parser.error(f"unknown rover {rover!r}; valid: {', '.join(ROVERS)}")
     if args.seeds < 2:
         parser.error("--seeds must be at least 2 (a confidence interval needs two)")
     started = time.perf_counter()

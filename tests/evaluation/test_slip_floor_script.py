@@ -41,3 +41,12 @@ def test_wheels_slipping_one_way_never_fight_below_zero():
     for _ in range(500):
         slips = -noise.uniform(0.0, 1e-4, (40, 6))
         assert slip_floor.split_slip(slips, 0.05, 1.5)["fight"] >= 0.0
+
+
+@pytest.mark.parametrize("args, message", [(["--rovers", "mars"], "choose from 'rocker_bogie'"),
+                                           (["--seeds", "1"], "at least 2")])
+def test_bad_arguments_are_refused_before_any_episode(args, message, tmp_path, capsys):
+    with pytest.raises(SystemExit) as stop:
+        slip_floor.main([*args, "--out", str(tmp_path / "run")])
+    assert stop.value.code == 2 and not (tmp_path / "run").exists()
+    assert message in capsys.readouterr().err

@@ -150,8 +150,8 @@ def test_a_path_travelled_is_ordered_along_x():
 def test_exact_sensors_estimate_the_contact_angles_better_on_the_same_ground():
     from smac_gym.evaluation.summary import run_seeds
 
-    (exact,), _ = run_seeds("contact_angle", "hill", "high", [0], sensor_noise=0.0)
-    (noisy,), _ = run_seeds("contact_angle", "hill", "high", [0])
+    (exact,), _ = run_seeds("contact_angle", "flat", "high", [0], sensor_noise=0.0)
+    (noisy,), _ = run_seeds("contact_angle", "flat", "high", [0])
     assert exact["contact_angle_rmse_deg"] < noisy["contact_angle_rmse_deg"]
 
 

@@ -195,8 +195,8 @@ def _rolled_rate(pitch: float, pitch_rate: float, angles: Any, angle_rates: Any,
     """`_chain_rate` of a wheel hung from the body by one joint about ±x and nothing
     else (the CRAB's rolling bogie), from its `RatePlan.rolled` row ``link``: the same
     operations less those on the rotation's entries that stay 0 or 1 there, so the
-    same value to the bit for finite readings (a zero's sign aside) in about a third of
-    the time.
+    same value to the bit for finite readings (a zero's sign aside) in far fewer
+    operations.
 
     Turned by the roll q, the wheel's offset (y, z) from the joint leaves x alone and
     adds sin q·y + cos q·z to z, at the rate q̇·(cos q·y − sin q·z); the pitch turns

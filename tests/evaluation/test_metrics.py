@@ -147,7 +147,7 @@ def test_a_path_travelled_is_ordered_along_x():
     assert list(x) == [0.0, 0.1, 0.2, 0.3] and list(z) == [0.08, 0.085, 0.09, 0.1]
 
 
-def test_exact_sensors_estimate_the_contact_angles_better_on_the_same_ground():
+def test_exact_sensors_estimate_the_contact_angles_better():
     from smac_gym.evaluation.summary import run_seeds
 
     (exact,), _ = run_seeds("contact_angle", "flat", "high", [0], sensor_noise=0.0)

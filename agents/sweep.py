@@ -43,6 +43,7 @@ import numpy as np  # noqa: E402
 
 from smac_gym.evaluation import metrics  # noqa: E402
 from smac_gym.evaluation.docs import run_record  # noqa: E402
+from smac_gym.evaluation.run_folder import RunFolder  # noqa: E402
 from smac_gym.evaluation.summary import ROVERS, run_seeds  # noqa: E402
 from smac_gym.policies.learned import ALGOS  # noqa: E402
 
@@ -255,14 +256,15 @@ def main(argv: list[str] | None = None) -> int:
     if not seeds:
         return 1
     result = aggregate(args, scores, seeds)
-    (args.out / "sweep.json").write_text(json.dumps(result, indent=1) + "\n")
     table = summary(result, args.algo)
-    (args.out / "summary.md").write_text(table)
-    plot_curves(args.out, seeds, args.out / "learning_curves.png")
-    record = run_record([Path(sys.executable).name, *(sys.argv if argv is None else
-                                                       ["agents/sweep.py", *argv])], started)
-    (args.out / "run.json").write_text(json.dumps({**record, "backend": args.backend,
-                                                   "failed_seeds": sorted(failed)}, indent=2))
+    with RunFolder(args.out) as folder:  # the seeds' training folders stay as they are
+        (folder / "sweep.json").write_text(json.dumps(result, indent=1) + "\n")
+        (folder / "summary.md").write_text(table)
+        plot_curves(args.out, seeds, folder / "learning_curves.png")
+        record = run_record([Path(sys.executable).name, *(sys.argv if argv is None else
+                                                           ["agents/sweep.py", *argv])], started)
+        (folder / "run.json").write_text(json.dumps({**record, "backend": args.backend,
+                                                     "failed_seeds": sorted(failed)}, indent=2))
     print(table)
     return 1 if failed else 0
 

@@ -40,6 +40,7 @@ from tqdm import tqdm
 import smac_gym  # noqa: F401  (registers the environments)
 from smac_gym.evaluation import plots
 from smac_gym.evaluation.docs import run_record
+from smac_gym.evaluation.run_folder import RunFolder
 from smac_gym.evaluation.summary import ROVERS, ground_spec
 from smac_gym.policies.registry import LEARNED, make_policy
 from smac_gym.policies.registry import POLICIES as CLASSICAL
@@ -227,11 +228,13 @@ def main(argv: list[str] | None = None) -> int:
     print(table, end="")
     result = {"seeds": args.seeds, "grid_cm": [100 * LOWEST, 100 * STEP, 100 * HIGHEST],
               "cells": cells}
-    (args.out / "climb_limit.json").write_text(json.dumps(result, indent=1) + "\n")
-    (args.out / "summary.md").write_text(table)
-    figure = plots.climb_limits(cells, args.seeds, args.out / "climb_limit.png")
     command = ["python", "baselines/climb_limit.py", *(sys.argv[1:] if argv is None else argv)]
-    (args.out / "run.json").write_text(json.dumps(run_record(command, started), indent=2) + "\n")
+    with RunFolder(args.out) as folder:
+        (folder / "climb_limit.json").write_text(json.dumps(result, indent=1) + "\n")
+        (folder / "summary.md").write_text(table)
+        figure = plots.climb_limits(cells, args.seeds, folder / "climb_limit.png")
+        (folder / "run.json").write_text(json.dumps(run_record(command, started), indent=2)
+                                         + "\n")
     print(f"wrote {args.out}/summary.md, climb_limit.json, run.json and {figure.name}")
     return 0
 

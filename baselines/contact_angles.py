@@ -40,6 +40,7 @@ import smac_gym  # noqa: F401  (registers the environments)
 from smac_gym.evaluation import metrics, plots
 from smac_gym.evaluation.docs import run_record
 from smac_gym.evaluation.episode import run_episode
+from smac_gym.evaluation.run_folder import RunFolder
 from smac_gym.evaluation.summary import ROVERS
 from smac_gym.policies import ContactAnglePolicy
 from smac_gym.rover.geometry import WHEEL_ORDER
@@ -144,15 +145,15 @@ def main(argv: list[str] | None = None) -> int:
     if args.seeds < 1:
         parser.error("--seeds must be at least 1")
     started = time.perf_counter()
-    args.out.mkdir(parents=True, exist_ok=True)
-    rows = [row for rover in args.rovers
-            for row in measure(rover, args.seeds, args.out / "contact_angles.png")]
-    table = summary(rows, args.seeds)
-    (args.out / "summary.md").write_text(table)
-    (args.out / "contact_angles.json").write_text(json.dumps(rows, indent=1) + "\n")
-    (args.out / "run.json").write_text(json.dumps(run_record(
-        [Path(sys.executable).name, *sys.argv], started,
-        ("smac_gym", "pybullet", "numpy", "numba")), indent=2) + "\n")
+    with RunFolder(args.out) as folder:
+        rows = [row for rover in args.rovers
+                for row in measure(rover, args.seeds, folder / "contact_angles.png")]
+        table = summary(rows, args.seeds)
+        (folder / "summary.md").write_text(table)
+        (folder / "contact_angles.json").write_text(json.dumps(rows, indent=1) + "\n")
+        (folder / "run.json").write_text(json.dumps(run_record(
+            [Path(sys.executable).name, *sys.argv], started,
+            ("smac_gym", "pybullet", "numpy", "numba")), indent=2) + "\n")
     print(table)
     return 0
 

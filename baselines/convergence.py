@@ -46,6 +46,7 @@ from tqdm import tqdm
 import smac_gym  # noqa: F401  (registers the environments)
 from smac_gym.evaluation import metrics
 from smac_gym.evaluation.episode import run_episode
+from smac_gym.evaluation.run_folder import RunFolder
 from smac_gym.evaluation.summary import PAPER_SUITE, ROVERS, episode_cost
 from smac_gym.policies.registry import make_policy
 from smac_gym.rover.ground import GROUND_PRESETS
@@ -274,18 +275,6 @@ def main(argv: list[str] | None = None) -> None:
     reference = label(args.reference)
     rows = summarize(episodes, reference)
     studied = [label(c) for c in args.configs]
-    args.out.mkdir(parents=True, exist_ok=True)
-    with open(args.out / "episodes.csv", "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(episodes[0]))
-        writer.writeheader()
-        writer.writerows(sorted(episodes, key=lambda e: tuple(str(v) for v in e.values())))
-    with open(args.out / "summary.csv", "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    text = table(rows, studied, reference)
-    (args.out / "summary.md").write_text(text + "\n")
-    plot(rows, studied, args.out)
     run = {"command": [sys.executable, *sys.argv] if argv is None else ["convergence.py", *argv],
            "configs": studied, "reference": reference,
            "default": label((int(SIM_HZ), SOLVER_ITERATIONS)), "seeds": args.seeds,
@@ -294,7 +283,19 @@ def main(argv: list[str] | None = None) -> None:
            "versions": {n: metadata.version(n) for n in ("smac_gym", "pybullet", "numpy")},
            "python": platform.python_version(),
            "machine": f"{platform.machine()}, {os.cpu_count()} cores"}
-    (args.out / "run.json").write_text(json.dumps(run, indent=2))
+    with RunFolder(args.out) as folder:
+        with open(folder / "episodes.csv", "w", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=list(episodes[0]))
+            writer.writeheader()
+            writer.writerows(sorted(episodes, key=lambda e: tuple(str(v) for v in e.values())))
+        with open(folder / "summary.csv", "w", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+            writer.writeheader()
+            writer.writerows(rows)
+        text = table(rows, studied, reference)
+        (folder / "summary.md").write_text(text + "\n")
+        plot(rows, studied, folder)
+        (folder / "run.json").write_text(json.dumps(run, indent=2))
     print(text)
     print(f"\nwrote {args.out}/episodes.csv, summary.csv, summary.md, convergence.png, run.json "
           f"({run['wall_time_s']} s)")

@@ -43,7 +43,6 @@ import logging
 import multiprocessing
 import os
 import platform
-import shutil
 import signal
 import sys
 import tempfile
@@ -78,6 +77,7 @@ import smac_gym  # noqa: F401  (registers the environments)
 from smac_gym.evaluation import plots
 from smac_gym.evaluation.episode import Trace
 from smac_gym.evaluation.metrics import DIG_IN_DEPTH
+from smac_gym.evaluation.run_folder import RunFolder
 from smac_gym.evaluation.summary import (
     DEFAULT_SUITE,
     INDOOR_SUITE,
@@ -274,46 +274,17 @@ def courses(args: argparse.Namespace) -> list[tuple[str, str]]:
 def write_outputs(out: Path, rows: list[dict[str, Any]], traces: dict[tuple, Trace],
                   run: dict[str, Any]) -> list[Path]:
     """Write the summary files, the run record and the figures in place of an earlier run's
-    (`OUTPUTS`), all of them or none; returns the figure paths.
-
-    Everything is written into a hidden folder inside ``out`` first, then moved into place
-    (renames, with SIGINT and SIGTERM held back meanwhile): an interruption while writing
-    leaves the earlier run's outputs as they were, and none can fall between the renames.
-    Other files in ``out`` are left alone.
+    (`OUTPUTS`), all of them or none (`RunFolder`); returns the figure paths.  Other files
+    in ``out`` are left alone.
     """
-    out.mkdir(parents=True, exist_ok=True)
-    partial = Path(tempfile.mkdtemp(prefix=".partial.", dir=out))
+    folder = RunFolder(out, replaces=OUTPUTS)
     try:
-        figures = _write(partial, rows, traces, run)
-        held = _hold_signals()
-        try:
-            for name in OUTPUTS:  # the earlier run's outputs this run does not make
-                if not (partial / name).exists():
-                    (out / name).unlink(missing_ok=True)
-            for path in partial.iterdir():
-                path.replace(out / path.name)
-        finally:
-            try:
-                _release_signals(held)
-            except Interrupted as stopped:  # it came during the renames: the outputs are in
-                stopped.written = True
-                raise
-    finally:
-        shutil.rmtree(partial, ignore_errors=True)
+        with folder as partial:
+            figures = _write(partial, rows, traces, run)
+    except Interrupted as stopped:
+        stopped.written = folder.moved  # it came during the renames: the outputs are in
+        raise
     return [out / path.name for path in figures]
-
-
-def _hold_signals() -> Any:
-    """Hold SIGINT and SIGTERM back (where the platform can); the mask to restore."""
-    if hasattr(signal, "pthread_sigmask"):
-        return signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
-    return None
-
-
-def _release_signals(held: Any) -> None:
-    """Restore the mask `_hold_signals` returned; a signal held back arrives now."""
-    if held is not None:
-        signal.pthread_sigmask(signal.SIG_SETMASK, held)
 
 
 def _write(out: Path, rows: list[dict[str, Any]], traces: dict[tuple, Trace],

@@ -42,6 +42,7 @@ import smac_gym  # noqa: F401  (registers the environments)
 from smac_gym import RoverGeometry, Soil, Wheel
 from smac_gym.evaluation import plots
 from smac_gym.evaluation.docs import run_record
+from smac_gym.evaluation.run_folder import RunFolder
 from smac_gym.rover.assets import urdf_path
 from smac_gym.rover.ground import GROUND_PRESETS
 
@@ -191,11 +192,13 @@ def main(argv: list[str] | None = None) -> int:
               "runs": runs}
     table = summary(result)
     print(table, end="")
-    plot = plots.grouser_effect(runs, args.seeds, args.out / "grousers.png")
-    (args.out / "grousers.json").write_text(json.dumps(result, indent=1) + "\n")
-    (args.out / "summary.md").write_text(table)
     command = ["python", "baselines/grousers.py", *(sys.argv[1:] if argv is None else argv)]
-    (args.out / "run.json").write_text(json.dumps(run_record(command, started), indent=2) + "\n")
+    with RunFolder(args.out) as folder:
+        plot = plots.grouser_effect(runs, args.seeds, folder / "grousers.png")
+        (folder / "grousers.json").write_text(json.dumps(result, indent=1) + "\n")
+        (folder / "summary.md").write_text(table)
+        (folder / "run.json").write_text(json.dumps(run_record(command, started), indent=2)
+                                         + "\n")
     print(f"wrote {args.out}/summary.md, grousers.json, run.json and {plot.name}")
     return 0
 

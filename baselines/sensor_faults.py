@@ -33,6 +33,7 @@ from numpy.typing import NDArray
 import smac_gym  # noqa: F401  (registers the environments)
 from smac_gym.evaluation.docs import run_record
 from smac_gym.evaluation.episode import run_episode
+from smac_gym.evaluation.run_folder import RunFolder
 from smac_gym.policies import POLICY_SENSORS, VARIANTS, SMACPolicy
 from smac_gym.rover.geometry import WHEEL_ORDER
 
@@ -129,14 +130,11 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
                 print(lines[-1], flush=True)
             env.close()
     if args.out is not None:
-        args.out.mkdir(parents=True, exist_ok=True)
         record = run_record(["python", "baselines/sensor_faults.py", *(argv or sys.argv[1:])],
                             started)
-        for name, text in (("summary.md", "\n".join(lines)),
-                           ("run.json", json.dumps(record, indent=1))):
-            partial = args.out / f".{name}.partial"  # each file whole: written, then renamed
-            partial.write_text(text + "\n")
-            partial.replace(args.out / name)
+        with RunFolder(args.out) as folder:
+            (folder / "summary.md").write_text("\n".join(lines) + "\n")
+            (folder / "run.json").write_text(json.dumps(record, indent=1) + "\n")
     return rows
 
 

@@ -40,6 +40,7 @@ from tqdm import tqdm
 import smac_gym  # noqa: F401  (registers the environments)
 from smac_gym.evaluation import metrics
 from smac_gym.evaluation.docs import run_record
+from smac_gym.evaluation.run_folder import RunFolder
 from smac_gym.evaluation.summary import ROVERS
 from smac_gym.policies.registry import make_policy
 
@@ -122,12 +123,12 @@ def main(argv: list[str] | None = None) -> int:
     started = time.perf_counter()
     rows = measure(args.rovers, args.seeds)
     table = summary(rows, args.seeds)
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "summary.md").write_text(table)
-    (args.out / "slip_floor.json").write_text(json.dumps(rows, indent=1) + "\n")
-    (args.out / "run.json").write_text(json.dumps(run_record(
-        [Path(sys.executable).name, *sys.argv], started,
-        ("smac_gym", "pybullet", "numpy", "numba")), indent=2) + "\n")
+    with RunFolder(args.out) as folder:
+        (folder / "summary.md").write_text(table)
+        (folder / "slip_floor.json").write_text(json.dumps(rows, indent=1) + "\n")
+        (folder / "run.json").write_text(json.dumps(run_record(
+            [Path(sys.executable).name, *sys.argv], started,
+            ("smac_gym", "pybullet", "numpy", "numba")), indent=2) + "\n")
     print(table)
     return 0
 

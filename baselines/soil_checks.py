@@ -36,6 +36,7 @@ import numpy as np
 import smac_gym  # noqa: F401  (registers the environments)
 from smac_gym.evaluation import plots
 from smac_gym.evaluation.docs import run_record
+from smac_gym.evaluation.run_folder import RunFolder
 from smac_gym.policies import UniformSpeedPolicy
 from smac_gym.rover.geometry import WHEEL_ORDER
 from smac_gym.rover.ground import GROUND_PRESETS, Ground
@@ -176,52 +177,52 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.seeds < 1:
         parser.error("--seeds must be at least 1")
-    args.out.mkdir(parents=True, exist_ok=True)
-    started = time.perf_counter()
-    env = gym.make(ENV_ID, terrain="flat", friction=args.ground)
-    ground: Ground = env.unwrapped.ground
+    with RunFolder(args.out) as folder:
+        started = time.perf_counter()
+        env = gym.make(ENV_ID, terrain="flat", friction=args.ground)
+        ground: Ground = env.unwrapped.ground
 
-    flat = flat_check(env, args.seeds)
-    print(f"flat {ground.name}, uniform speed")
-    print(" seed  success  steps  static sinkage (mm, wheel order)       mean slip  finite")
-    for row in flat:
-        print(f"{row['seed']:5d}  {row['success']!s:7}  {row['steps']:5d}  "
-              f"{' '.join(f'{z:5.1f}' for z in row['static_sinkage_mm']):36}  "
-              f"{row['mean_slip']:9.3f}  {row['finite']}")
-
-    ramps = ramp_check(env)
-    climbed = [row["degrees"] for row in ramps if row["climbed"]]
-    steepest = max(climbed) if climbed else None
-    print(f"\nramps of {ground.name}, seed 0 (soil friction angle "
-          f"{ground.soil.friction_angle}°)")
-    print(" slope  climbed  mean slip on the ramp")
-    for row in ramps:
-        print(f"{row['degrees']:5.1f}°  {row['climbed']!s:7}  {row['mean_slip_on_ramp']:.3f}")
-    print(f"steepest ramp climbed: {steepest}°")
-    plots.slip_against_slope([r["degrees"] for r in ramps],
-                             [r["mean_slip_on_ramp"] for r in ramps],
-                             [r["climbed"] for r in ramps], args.out / "slopes.png",
-                             ground.soil.friction_angle,
-                             title=f"Uniform speed up {ground.name} ramps")
-
-    boards = {}
-    for height in BOARD_HEIGHTS:
-        rows = board_check(env, args.seeds, height, args.out)
-        crossed = sum(row["success"] for row in rows)
-        boards[f"{100 * height:.0f}cm"] = {"rows": rows, "crossed": crossed}
-        print(f"\n{100 * height:.0f} cm rigid board on {ground.name}, uniform speed")
-        print(" seed  success  steps  largest sinkage (mm, wheel order)")
-        for row in rows:
+        flat = flat_check(env, args.seeds)
+        print(f"flat {ground.name}, uniform speed")
+        print(" seed  success  steps  static sinkage (mm, wheel order)       mean slip  finite")
+        for row in flat:
             print(f"{row['seed']:5d}  {row['success']!s:7}  {row['steps']:5d}  "
-                  f"{' '.join(f'{z:5.1f}' for z in row['max_sinkage_mm'])}")
-        print(f"crossed in {crossed} of {len(rows)} seeds")
-    env.close()
-    result = {"ground": ground.name, "flat": flat, "ramps": ramps, "steepest_ramp": steepest,
-              "boards": boards}
-    (args.out / "soil_checks.json").write_text(json.dumps(result, indent=1) + "\n")
-    (args.out / "summary.md").write_text(summary(result))
-    command = ["python", "baselines/soil_checks.py", *(sys.argv[1:] if argv is None else argv)]
-    (args.out / "run.json").write_text(json.dumps(run_record(command, started), indent=2) + "\n")
+                  f"{' '.join(f'{z:5.1f}' for z in row['static_sinkage_mm']):36}  "
+                  f"{row['mean_slip']:9.3f}  {row['finite']}")
+
+        ramps = ramp_check(env)
+        climbed = [row["degrees"] for row in ramps if row["climbed"]]
+        steepest = max(climbed) if climbed else None
+        print(f"\nramps of {ground.name}, seed 0 (soil friction angle "
+              f"{ground.soil.friction_angle}°)")
+        print(" slope  climbed  mean slip on the ramp")
+        for row in ramps:
+            print(f"{row['degrees']:5.1f}°  {row['climbed']!s:7}  {row['mean_slip_on_ramp']:.3f}")
+        print(f"steepest ramp climbed: {steepest}°")
+        plots.slip_against_slope([r["degrees"] for r in ramps],
+                                 [r["mean_slip_on_ramp"] for r in ramps],
+                                 [r["climbed"] for r in ramps], folder / "slopes.png",
+                                 ground.soil.friction_angle,
+                                 title=f"Uniform speed up {ground.name} ramps")
+
+        boards = {}
+        for height in BOARD_HEIGHTS:
+            rows = board_check(env, args.seeds, height, folder)
+            crossed = sum(row["success"] for row in rows)
+            boards[f"{100 * height:.0f}cm"] = {"rows": rows, "crossed": crossed}
+            print(f"\n{100 * height:.0f} cm rigid board on {ground.name}, uniform speed")
+            print(" seed  success  steps  largest sinkage (mm, wheel order)")
+            for row in rows:
+                print(f"{row['seed']:5d}  {row['success']!s:7}  {row['steps']:5d}  "
+                      f"{' '.join(f'{z:5.1f}' for z in row['max_sinkage_mm'])}")
+            print(f"crossed in {crossed} of {len(rows)} seeds")
+        env.close()
+        result = {"ground": ground.name, "flat": flat, "ramps": ramps, "steepest_ramp": steepest,
+                  "boards": boards}
+        (folder / "soil_checks.json").write_text(json.dumps(result, indent=1) + "\n")
+        (folder / "summary.md").write_text(summary(result))
+        command = ["python", "baselines/soil_checks.py", *(sys.argv[1:] if argv is None else argv)]
+        (folder / "run.json").write_text(json.dumps(run_record(command, started), indent=2) + "\n")
     print(f"wrote {args.out}/summary.md, soil_checks.json, run.json, slopes.png and "
           "board_*cm.png")
     return 0

@@ -71,6 +71,7 @@ import numpy as np
 
 import smac_gym  # noqa: F401  (registers the environments)
 from smac_gym.evaluation.docs import run_record
+from smac_gym.evaluation.run_folder import RunFolder
 from smac_gym.policies import ContactAnglePolicy, SMACPolicy, UniformSpeedPolicy
 from smac_gym.rover.assets import urdf_path
 from smac_gym.rover.geometry import RoverGeometry
@@ -389,16 +390,15 @@ def table(result: dict[str, Any]) -> str:
 
 
 def write_run(out: Path, result: dict[str, Any], command: list[str], started: float) -> None:
-    """The run folder: ``bench.json``, ``summary.md`` and ``run.json``, each written whole
-    (a temporary file renamed into place)."""
-    out.mkdir(parents=True, exist_ok=True)
+    """The run folder: ``bench.json``, ``summary.md`` and ``run.json``, all of them or none
+    (`RunFolder`)."""
     record = run_record(command, started)
     record["machine"] = result["machine"]
-    for name, text in (("bench.json", json.dumps(result, indent=2)),
-                       ("summary.md", table(result)), ("run.json", json.dumps(record, indent=2))):
-        partial = out / f".{name}.partial"
-        partial.write_text(text + "\n")
-        partial.replace(out / name)
+    with RunFolder(out) as folder:
+        for name, text in (("bench.json", json.dumps(result, indent=2)),
+                           ("summary.md", table(result)),
+                           ("run.json", json.dumps(record, indent=2))):
+            (folder / name).write_text(text + "\n")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -77,7 +77,9 @@ def main(argv: list[str] | None = None) -> int:
         return 1 if outdated else 0
     for name in outdated:
         path = ROOT / name
-        path.write_text(embed(path.read_text()))
+        partial = path.with_name(f".{path.name}.partial")  # whole or not at all: renamed in
+        partial.write_text(embed(path.read_text()))
+        partial.replace(path)
         print(f"rewrote the tables of {name}")
     return 0
 

@@ -160,18 +160,20 @@ def main(argv: list[str] | None = None) -> int:
               f"N, sinkage {1000 * errors['sinkage']:.2f} mm, torque {errors['torque']:.2f} N·m")
         from smac_gym.evaluation.docs import run_record
         from smac_gym.evaluation.plots import single_wheel
+        from smac_gym.evaluation.run_folder import RunFolder
 
-        args.out.mkdir(parents=True, exist_ok=True)
-        plot = single_wheel(rows, args.out / "single_wheel.png",
-                            [{"slip": s, **dict(zip(KEYS, m, strict=True))}
-                             for s, *m in DING2011],
-                            title=f"Single wheel, {args.soil}, {args.load:g} N")
-        (args.out / "single_wheel.json").write_text(json.dumps(
-            {"rows": rows, "rms": errors, "largest_model_difference": agreement}, indent=1) + "\n")
-        (args.out / "summary.md").write_text(summary_table(rows, errors))
-        (args.out / "run.json").write_text(json.dumps(run_record(command, started), indent=2)
-                                           + "\n")
-        print(f"wrote {plot}, summary.md, single_wheel.json and run.json")
+        with RunFolder(args.out) as folder:
+            single_wheel(rows, folder / "single_wheel.png",
+                         [{"slip": s, **dict(zip(KEYS, m, strict=True))} for s, *m in DING2011],
+                         title=f"Single wheel, {args.soil}, {args.load:g} N")
+            (folder / "single_wheel.json").write_text(json.dumps(
+                {"rows": rows, "rms": errors, "largest_model_difference": agreement},
+                indent=1) + "\n")
+            (folder / "summary.md").write_text(summary_table(rows, errors))
+            (folder / "run.json").write_text(json.dumps(run_record(command, started), indent=2)
+                                             + "\n")
+        print(f"wrote {args.out / 'single_wheel.png'}, summary.md, single_wheel.json and "
+              "run.json")
     return 0
 
 
@@ -212,14 +214,16 @@ def run_fit(measurements: Measurements, start: Soil, out: Path, command: list[st
     print(table, end="")
     from smac_gym.evaluation.docs import run_record
     from smac_gym.evaluation.plots import soil_fit
+    from smac_gym.evaluation.run_folder import RunFolder
 
-    out.mkdir(parents=True, exist_ok=True)
-    fit.soil.save(out / "soil.json")
-    plot = soil_fit(measurements, fit, out / "fit.png")
-    (out / "fit.json").write_text(json.dumps(fit.to_dict(), indent=1) + "\n")
-    (out / "summary.md").write_text(table)
-    (out / "run.json").write_text(json.dumps(run_record(command, started), indent=2) + "\n")
-    print(f"wrote {out / 'soil.json'}, {plot}, fit.json, summary.md and run.json")
+    with RunFolder(out) as folder:
+        fit.soil.save(folder / "soil.json")
+        soil_fit(measurements, fit, folder / "fit.png")
+        (folder / "fit.json").write_text(json.dumps(fit.to_dict(), indent=1) + "\n")
+        (folder / "summary.md").write_text(table)
+        (folder / "run.json").write_text(json.dumps(run_record(command, started), indent=2)
+                                         + "\n")
+    print(f"wrote {out / 'soil.json'}, {out / 'fit.png'}, fit.json, summary.md and run.json")
     return 0
 
 

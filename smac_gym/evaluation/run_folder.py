@@ -4,9 +4,9 @@ A script writes its outputs (tables, JSON, figures, ``run.json``) into the hidde
 folder `RunFolder` opens inside the run folder; when the block ends without an
 error, every file is moved into place by a rename, with SIGINT and SIGTERM held back
 meanwhile (they arrive once the files are in), so that no signal falls between two
-renames.  A run that fails or is
-interrupted before that leaves the earlier run's files as they were, each of them
-whole, and no hidden folder behind::
+renames.  A run that fails or is interrupted before that leaves the earlier run's
+files as they were, each of them whole, and no hidden folder behind (a run killed
+outright, SIGKILL, can leave one: ``.partial.*``)::
 
     with RunFolder(args.out) as folder:
         (folder / "summary.md").write_text(table)

@@ -78,8 +78,11 @@ def main(argv: list[str] | None = None) -> int:
     for name in outdated:
         path = ROOT / name
         partial = path.with_name(f".{path.name}.partial")  # whole or not at all: renamed in
-        partial.write_text(embed(path.read_text()))
-        partial.replace(path)
+        try:
+            partial.write_text(embed(path.read_text()))
+            partial.replace(path)
+        finally:
+            partial.unlink(missing_ok=True)
         print(f"rewrote the tables of {name}")
     return 0
 

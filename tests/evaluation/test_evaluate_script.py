@@ -230,6 +230,31 @@ def test_an_interruption_while_writing_leaves_the_earlier_run_whole(tmp_path, mo
     assert json.loads((out / "run.json").read_text())["seeds"] == [5, 5]
 
 
+def test_a_signal_while_the_outputs_move_in_arrives_once_they_are_in(tmp_path, monkeypatch,
+                                                                    capsys):
+    out = tmp_path / "eval"
+    args = ["--policies", "uniform", "--terrains", "flat", "--episodes", "1", "--workers", "1",
+            "--out", str(out)]
+    evaluate = _evaluate_module()
+    evaluate.main(args)
+    from smac_gym.evaluation import run_folder
+    rename = Path.replace
+
+    def interrupted_rename(self, target):  # SIGTERM as the first file moves in
+        if not (out / ".signalled").exists():
+            (out / ".signalled").touch()
+            os.kill(os.getpid(), signal.SIGTERM)
+        return rename(self, target)
+
+    monkeypatch.setattr(run_folder.Path, "replace", interrupted_rename)
+    with pytest.raises(SystemExit) as stopped:
+        evaluate.main([*args, "--seed", "5"])
+    assert stopped.value.code == 128 + signal.SIGTERM
+    assert "the results are in" in capsys.readouterr().err
+    assert json.loads((out / "run.json").read_text())["seeds"] == [5, 5]  # every file moved
+    assert sorted(p.name for p in out.iterdir() if p.name.startswith(".")) == [".signalled"]
+
+
 def test_the_run_record_leaves_out_an_optional_package_that_is_absent(tmp_path, monkeypatch):
     """Without the fast extra (no numba) the main command records the rest and finishes."""
     evaluate = _evaluate_module()

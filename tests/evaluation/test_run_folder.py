@@ -3,6 +3,9 @@
 import importlib.util
 import os
 import signal
+import subprocess
+import sys
+import threading
 from pathlib import Path
 
 import pytest
@@ -78,18 +81,64 @@ def test_a_signal_during_the_renames_arrives_after_the_last(tmp_path, monkeypatc
     def stop(number, frame):  # the script's own handler (an earlier test may have left another)
         raise Stopped
 
+    # a second thread, which a signal sent to the process may reach: masking the signal in
+    # the main thread alone does not hold it back then
+    idle = threading.Event()
+    other = threading.Thread(target=idle.wait)
+    other.start()
     monkeypatch.setattr(run_folder.Path, "replace", interrupted_rename)
     before = signal.signal(signal.SIGINT, stop)
+    terminate = signal.getsignal(signal.SIGTERM)
     folder = RunFolder(out)
     try:
         with pytest.raises(Stopped), folder as partial:
             for name in ("a.json", "b.json", "summary.md"):
                 (partial / name).write_text("new\n")
+        assert signal.getsignal(signal.SIGINT) is stop  # the handlers put back
+        assert signal.getsignal(signal.SIGTERM) == terminate
     finally:
         signal.signal(signal.SIGINT, before)
+        idle.set()
+        other.join()
     assert renames == ["a.json", "b.json", "summary.md"]
     assert folder.moved
     assert all((out / name).read_text() == "new\n" for name in renames)
+    assert not any(path.name.startswith(".") for path in out.iterdir())
+
+
+#: A script that sends itself SIGTERM inside its RunFolder block (``during``: while writing)
+#: or while the files move in (``renames``), SIGTERM at its default action.
+TERMINATED = """
+import os, signal, sys
+from pathlib import Path
+from smac_gym.evaluation import run_folder
+out, when = Path(sys.argv[1]), sys.argv[2]
+signal.signal(signal.SIGTERM, signal.SIG_DFL)
+if when == "renames":
+    rename = Path.replace
+    def replace(self, target):
+        os.kill(os.getpid(), signal.SIGTERM)
+        return rename(self, target)
+    run_folder.Path.replace = replace
+with run_folder.RunFolder(out) as folder:
+    (folder / "summary.md").write_text("new\\n")
+    (folder / "run.json").write_text("{}\\n")
+    if when == "during":
+        os.kill(os.getpid(), signal.SIGTERM)
+        signal.pause()  # the default action would end the process here, leaving the folder
+"""
+
+
+@pytest.mark.parametrize("when", ["during", "renames"])
+def test_sigterm_at_its_default_leaves_no_hidden_folder(tmp_path, when):
+    out = tmp_path / "run"
+    _earlier_run(out)
+    done = subprocess.run([sys.executable, "-c", TERMINATED, str(out), when], cwd=ROOT,
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 128 + signal.SIGTERM, done.stderr  # exited, not killed (-15)
+    assert not any(path.name.startswith(".") for path in out.iterdir())
+    expected = "new\n" if when == "renames" else "earlier\n"
+    assert (out / "summary.md").read_text() == expected
 
 
 def _script(name: str):

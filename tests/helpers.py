@@ -1,6 +1,8 @@
 """Helpers shared by the tests (import them: ``from tests.helpers import rollout``)."""
 
+import importlib.util
 from pathlib import Path
+from types import ModuleType
 
 import gymnasium as gym
 import numpy as np
@@ -55,3 +57,12 @@ class ShortEpisodes(gym.Env):
         end = self.t == 3
         return self._obs(), float(action[0]), end and self.episode % 2 == 1, \
             end and self.episode % 2 == 0, {}
+
+
+def load_script(path: Path, name: str | None = None) -> ModuleType:
+    """A script (``baselines/*.py``, ``agents/*.py``) imported as a module named ``name``
+    (its file's stem by default), without running its ``__main__`` block."""
+    spec = importlib.util.spec_from_file_location(name or path.stem, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module

@@ -1,19 +1,18 @@
 """baselines/climb_limit.py: the tallest brick step crossed (the full run is slow)."""
 
-import importlib.util
 import json
 from pathlib import Path
 
 import pytest
+
+from tests.helpers import load_script
 
 SCRIPT = Path(__file__).resolve().parents[2] / "baselines" / "climb_limit.py"
 
 
 @pytest.fixture(scope="module")
 def climb():
-    spec = importlib.util.spec_from_file_location("climb_limit", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = load_script(SCRIPT, "climb_limit")
     return module
 
 

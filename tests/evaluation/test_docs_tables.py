@@ -1,6 +1,5 @@
 """The committed results tables are their run folders' summary.md, and can go stale only loudly."""
 
-import importlib.util
 import json
 import re
 
@@ -8,7 +7,7 @@ import pytest
 
 from smac_gym.evaluation import docs
 from smac_gym.evaluation.summary import table_from_episodes
-from tests.helpers import ROOT
+from tests.helpers import ROOT, load_script
 
 #: A results table's header, as `smac_gym.evaluation.format_table` writes it.
 RESULTS_HEADER = re.compile(r"^\|( rover \|)? policy \| terrain \| friction \| success \|", re.M)
@@ -45,10 +44,7 @@ def _rebuilt(folder):
     """The table a run folder's episodes.csv gives, by the script that wrote it."""
     script = json.loads((folder / "run.json").read_text())["command"][1]
     if script.endswith("convergence.py"):
-        spec = importlib.util.spec_from_file_location("convergence", ROOT / "baselines" /
-                                                      "convergence.py")
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
+        module = load_script(ROOT / "baselines" / "convergence.py", "convergence")
         return module.table_from_episodes(folder)
     assert script.endswith("evaluate.py"), f"{folder}: no rebuild for {script}"
     return table_from_episodes(folder / "episodes.csv")

@@ -12,6 +12,8 @@ from pathlib import Path
 
 import pytest
 
+from tests.helpers import load_script
+
 pytestmark = pytest.mark.integration  # the command line, in subprocesses
 
 SCRIPT = Path(__file__).resolve().parents[2] / "baselines" / "evaluate.py"
@@ -137,9 +139,7 @@ def alive(pid):
 
 
 def test_bad_outputs_and_model_folders_are_refused_before_any_episode(tmp_path, capsys):
-    spec = importlib.util.spec_from_file_location("evaluate_refusals", SCRIPT)
-    evaluate = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(evaluate)
+    evaluate = load_script(SCRIPT, "evaluate_refusals")
 
     def refused(*args):  # parse_args refuses with exit status 2 and the reason on stderr
         with pytest.raises(SystemExit) as stopped:
@@ -200,9 +200,7 @@ def test_the_help_shows_no_empty_defaults():
 
 
 def _evaluate_module():
-    spec = importlib.util.spec_from_file_location("evaluate_outputs", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = load_script(SCRIPT, "evaluate_outputs")
     return module
 
 

@@ -1,6 +1,5 @@
 """baselines/grousers.py: smooth and grousered wheels on sand (the full run is slow)."""
 
-import importlib.util
 import json
 import os
 import subprocess
@@ -8,6 +7,8 @@ import sys
 from pathlib import Path
 
 import pytest
+
+from tests.helpers import load_script
 
 SCRIPT = Path(__file__).resolve().parents[2] / "baselines" / "grousers.py"
 
@@ -22,9 +23,7 @@ def grousers():
     """The script as a module (it imports its sibling soil_checks.py, as when run)."""
     sys.path.insert(0, str(SCRIPT.parent))
     try:
-        spec = importlib.util.spec_from_file_location("grousers", SCRIPT)
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
+        module = load_script(SCRIPT, "grousers")
         yield module
     finally:
         sys.path.remove(str(SCRIPT.parent))

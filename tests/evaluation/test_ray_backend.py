@@ -1,6 +1,5 @@
 """baselines/evaluate.py --backend ray: the process pool's tables, bit for bit, on a local Ray."""
 
-import importlib.util
 import os
 import signal
 import subprocess
@@ -10,6 +9,8 @@ import uuid
 from pathlib import Path
 
 import pytest
+
+from tests.helpers import load_script
 
 pytestmark = pytest.mark.integration  # a local Ray and subprocesses; about 40 s
 ray = pytest.importorskip("ray")
@@ -34,9 +35,7 @@ def test_ray_writes_the_pools_summary_byte_for_byte(tmp_path):
 
 
 def test_a_failed_task_names_its_job(tmp_path):
-    spec = importlib.util.spec_from_file_location("evaluate", SCRIPT)
-    evaluate = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(evaluate)
+    evaluate = load_script(SCRIPT, "evaluate")
     args = evaluate.parse_args(["--backend", "ray", "--workers", "1", "--out", str(tmp_path)])
     task = (("uniform", "no_such_course", "high", "rocker_bogie"), (0, 1))
     with pytest.raises(evaluate.TaskFailed, match="no_such_course.*seeds 0-1.*unknown terrain"):

@@ -1,6 +1,5 @@
 """RunFolder: a run's files all land, or none do; the scripts write through it."""
 
-import importlib.util
 import os
 import signal
 import subprocess
@@ -12,7 +11,7 @@ import pytest
 
 from smac_gym.evaluation import run_folder
 from smac_gym.evaluation.run_folder import RunFolder
-from tests.helpers import ROOT
+from tests.helpers import ROOT, load_script
 
 
 def _earlier_run(out: Path) -> None:
@@ -141,18 +140,11 @@ def test_sigterm_at_its_default_leaves_no_hidden_folder(tmp_path, when):
     assert (out / "summary.md").read_text() == expected
 
 
-def _script(name: str):
-    spec = importlib.util.spec_from_file_location(name, ROOT / "baselines" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 @pytest.mark.parametrize("name", ["slip_floor", "contact_angles"])
 def test_a_script_that_fails_while_writing_leaves_no_part_of_its_run(tmp_path, monkeypatch, name):
     """The run record is written last: where it fails, the table written before it must not
     be in the folder either."""
-    script = _script(name)
+    script = load_script(ROOT / "baselines" / f"{name}.py")
     monkeypatch.setattr(script, "measure", lambda *args, **kwargs: [])
     monkeypatch.setattr(script, "summary", lambda *args, **kwargs: "| a table |\n")
 

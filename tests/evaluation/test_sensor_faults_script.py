@@ -1,19 +1,18 @@
 """baselines/sensor_faults.py: SMAC's variants under bad data, its table and run record."""
 
-import importlib.util
 import json
 from pathlib import Path
 
 import pytest
+
+from tests.helpers import load_script
 
 SCRIPT = Path(__file__).resolve().parents[2] / "baselines" / "sensor_faults.py"
 
 
 @pytest.mark.integration  # two traverses
 def test_a_frozen_encoder_is_in_the_table_and_the_run_is_recorded(tmp_path):
-    spec = importlib.util.spec_from_file_location("sensor_faults", SCRIPT)
-    script = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(script)
+    script = load_script(SCRIPT, "sensor_faults")
     rows = script.main(["--terrains", "hill", "--episodes", "1", "--variants", "smac_joint",
                         "--faults", "clean", "frozen encoder", "--out", str(tmp_path)])
     by_fault = {row["fault"]: row for row in rows}

@@ -1,17 +1,14 @@
 """baselines/slip_floor.py: rigid ground's slip as the launch, the net slip and the fight."""
 
-import importlib.util
 
 import gymnasium as gym
 import numpy as np
 import pytest
 
 from smac_gym.evaluation.metrics import slip_per_meter
-from tests.helpers import ROOT
+from tests.helpers import ROOT, load_script
 
-spec = importlib.util.spec_from_file_location("slip_floor", ROOT / "baselines" / "slip_floor.py")
-slip_floor = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(slip_floor)
+slip_floor = load_script(ROOT / "baselines" / "slip_floor.py", "slip_floor")
 
 
 def test_the_parts_add_up_to_the_evaluations_slip_per_metre():

@@ -1,6 +1,5 @@
 """Training: the script, saving, loading and resuming, imitation, the critic warm-up."""
 
-import importlib.util
 import json
 
 import gymnasium as gym
@@ -12,13 +11,11 @@ from smac_gym.evaluation.episode import run_episode
 from smac_gym.policies import UniformSpeedPolicy
 from smac_gym.policies.learned import LearnedPolicy
 from smac_gym.rl.training import load_hyperparams, make_vec_env
-from tests.helpers import ENV_ID, ROOT, SHIPPED, SHIPPED_SMAC_PPO
+from tests.helpers import ENV_ID, ROOT, SHIPPED, SHIPPED_SMAC_PPO, load_script
 
 
 def _load_train_script():
-    spec = importlib.util.spec_from_file_location("train", ROOT / "agents" / "train.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = load_script(ROOT / "agents" / "train.py", "train")
     return module
 
 
@@ -208,10 +205,7 @@ def test_shipped_models_match_their_committed_hyperparameter_files(folder):
 
 @pytest.mark.slow
 def test_training_benchmark_reports_training_against_the_envs_alone():
-    spec = importlib.util.spec_from_file_location("bench_train",
-                                                  ROOT / "agents" / "bench_train.py")
-    bench = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(bench)
+    bench = load_script(ROOT / "agents" / "bench_train.py", "bench_train")
     summary = bench.main(["--steps", "128", "--repeats", "1"])
     assert len(summary["envs_only"]) == len(summary["training"]) == 1
     assert summary["envs_only"][0] > 0 and summary["training"][0] > 0
